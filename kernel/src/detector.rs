@@ -1,0 +1,551 @@
+//! The frame pipeline: rows in, blobs and line profile out.
+//!
+//! [`Detector`] owns every buffer of the pipeline (score row, runs, labeller,
+//! profile, statistics) and checks each row once at the entry
+//! ([`Detector::push_row`]); past that point nothing is checked again and
+//! nothing can panic.
+
+use crate::config::{Config, ConfigError, Threshold};
+use crate::label::{Blob, LabelFlags, Labeler};
+use crate::line::LineProfile;
+use crate::pixel::{self, PixelError};
+use crate::runs::{self, Run};
+use crate::threshold::{self, AutoParams, Histogram};
+use heapless::Vec;
+
+/// What went wrong with a row or a frame.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
+pub enum FrameError {
+    /// The row's bytes do not fit the configured format and width.
+    Pixel(PixelError),
+    /// A stripe row came out of order (each stripe row exactly once, top to
+    /// bottom).
+    RowOrder {
+        /// The row given.
+        got: u16,
+        /// The row expected next.
+        expected: u16,
+    },
+    /// A frame buffer is shorter than `stride × height` demands.
+    ShortFrame {
+        /// Bytes needed.
+        needed: usize,
+        /// Bytes given.
+        got: usize,
+    },
+    /// `finish` was called before every stripe row was pushed.
+    Incomplete {
+        /// The row expected next.
+        expected: u16,
+    },
+}
+
+impl From<PixelError> for FrameError {
+    fn from(e: PixelError) -> Self {
+        FrameError::Pixel(e)
+    }
+}
+
+impl core::fmt::Display for FrameError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            FrameError::Pixel(e) => write!(f, "{e}"),
+            FrameError::RowOrder { got, expected } => {
+                write!(f, "row {got} given, row {expected} expected next")
+            }
+            FrameError::ShortFrame { needed, got } => {
+                write!(f, "frame has {got} bytes, {needed} needed")
+            }
+            FrameError::Incomplete { expected } => {
+                write!(f, "frame ended before stripe row {expected}")
+            }
+        }
+    }
+}
+
+impl core::error::Error for FrameError {}
+
+/// Capacity events of one frame. Any of them makes the frame's result
+/// untrustworthy, and the decision is `Stop`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct FrameFlags {
+    /// A row had more runs than `R`; the extra runs were dropped.
+    pub runs_overflow: bool,
+    /// The labeller ran out of slots (`L`); a run was dropped.
+    pub slots_overflow: bool,
+    /// More blobs passed the filter than `B`; the extra were dropped.
+    pub blobs_overflow: bool,
+}
+
+impl FrameFlags {
+    /// True when anything overflowed.
+    pub const fn overflow(&self) -> bool {
+        self.runs_overflow || self.slots_overflow || self.blobs_overflow
+    }
+
+    fn with_label(mut self, l: LabelFlags) -> Self {
+        self.slots_overflow |= l.slots_overflow;
+        self.blobs_overflow |= l.blobs_overflow;
+        self
+    }
+}
+
+/// The numbers of one finished frame.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct FrameSummary {
+    /// The threshold the frame was labelled with.
+    pub threshold: u8,
+    /// Stripe rows processed.
+    pub rows: u16,
+    /// Runs found.
+    pub runs: u32,
+    /// Blobs finished, before the area filter.
+    pub blobs_total: u32,
+    /// Blobs kept (passed the filter and fit the output).
+    pub blobs_kept: u32,
+    /// Blobs that passed the filter but did not fit.
+    pub blobs_dropped: u32,
+    /// Columns with a line point.
+    pub line_columns: u16,
+    /// Capacity events.
+    pub flags: FrameFlags,
+}
+
+/// Start threshold for an automatic stream that was never primed.
+const UNPRIMED_THRESHOLD: u8 = 64;
+
+/// The whole per-frame pipeline for frames up to `W` pixels wide.
+///
+/// * `W` — max width; `R` — runs per row (⌈W/2⌉ never overflows);
+/// * `L` — labeller slots (`2R` never overflows); `B` — blobs kept per frame.
+///
+/// See the crate documentation for a worked example and the memory figures.
+pub struct Detector<const W: usize, const R: usize, const L: usize, const B: usize> {
+    config: Config,
+    auto: AutoParams,
+    labeler: Labeler<R, L, B>,
+    profile: LineProfile<W>,
+    scores: [u8; W],
+    ambient: [u8; W],
+    runs: Vec<Run, R>,
+    peaks: [u8; W],
+    hist: Histogram,
+    threshold: u8,
+    /// Threshold for the next frame, from this one's statistics.
+    next_auto: Option<u8>,
+    next_row: u16,
+    in_frame: bool,
+    flags: FrameFlags,
+}
+
+impl<const W: usize, const R: usize, const L: usize, const B: usize> Detector<W, R, L, B> {
+    /// A detector for frames described by `config`.
+    pub fn new(config: Config) -> Result<Self, ConfigError> {
+        const { assert!(W > 0 && W <= u16::MAX as usize, "W must be in 1..=65535") };
+        config.validate(W)?;
+        let mut d = Detector {
+            config,
+            auto: AutoParams::default(),
+            labeler: Labeler::new(config.width, config.connectivity, config.area_filter()),
+            profile: LineProfile::new(),
+            scores: [0; W],
+            ambient: [0; W],
+            runs: Vec::new(),
+            peaks: [0; W],
+            hist: Histogram::new(),
+            threshold: 0,
+            next_auto: None,
+            next_row: config.stripe.start,
+            in_frame: false,
+            flags: FrameFlags::default(),
+        };
+        d.threshold = d.start_threshold();
+        Ok(d)
+    }
+
+    /// The configuration in force.
+    pub fn config(&self) -> &Config {
+        &self.config
+    }
+
+    /// Tunes the automatic threshold rule.
+    pub fn set_auto_params(&mut self, p: AutoParams) {
+        self.auto = p;
+    }
+
+    fn start_threshold(&self) -> u8 {
+        match self.config.threshold {
+            Threshold::Fixed(t) => t,
+            _ => self.next_auto.unwrap_or(UNPRIMED_THRESHOLD),
+        }
+    }
+
+    fn width(&self) -> usize {
+        self.config.width as usize
+    }
+
+    fn begin(&mut self) {
+        self.threshold = self.start_threshold();
+        self.labeler.reset();
+        self.profile
+            .reset(self.config.width, self.config.stripe.start);
+        self.peaks[..self.config.width as usize].fill(0);
+        self.hist.clear();
+        self.next_row = self.config.stripe.start;
+        self.flags = FrameFlags::default();
+        self.in_frame = true;
+    }
+
+    /// Primes the automatic threshold from a whole frame without labelling
+    /// it: one extra pass over the stripe. Use it when frames are
+    /// independent (files) or on the first frame of a stream.
+    pub fn prime(&mut self, frame: &[u8], stride: usize) -> Result<(), FrameError> {
+        self.check_frame(frame, stride)?;
+        let w = self.width();
+        self.hist.clear();
+        self.peaks[..w].fill(0);
+        for y in self.config.stripe.start..self.config.stripe.end {
+            let row = &frame[y as usize * stride..];
+            pixel::score_row(
+                self.config.format,
+                self.config.channel,
+                row,
+                &mut self.scores[..w],
+            )?;
+            self.hist.add_row(&self.scores[..w]);
+            for (p, &s) in self.peaks[..w].iter_mut().zip(&self.scores[..w]) {
+                *p = (*p).max(s);
+            }
+        }
+        self.next_auto = Some(self.auto_from_stats());
+        self.in_frame = false;
+        Ok(())
+    }
+
+    fn auto_from_stats(&self) -> u8 {
+        let med_peak = threshold::median_of(&self.peaks[..self.width()]);
+        threshold::choose(&self.hist, med_peak, &self.auto)
+    }
+
+    fn check_frame(&self, frame: &[u8], stride: usize) -> Result<(), FrameError> {
+        let row = self.config.format.row_bytes(self.width());
+        if stride < row {
+            return Err(PixelError::ShortRow {
+                needed: row,
+                got: stride,
+            }
+            .into());
+        }
+        let needed = stride * (self.config.stripe.end as usize - 1) + row;
+        if frame.len() < needed {
+            return Err(FrameError::ShortFrame {
+                needed,
+                got: frame.len(),
+            });
+        }
+        Ok(())
+    }
+
+    /// Feeds row `y` of the frame. Rows outside the stripe are ignored
+    /// (`Ok(false)`); stripe rows must come in order, each once. The first
+    /// stripe row starts a new frame.
+    pub fn push_row(&mut self, y: u16, row: &[u8]) -> Result<bool, FrameError> {
+        self.push_row_inner(y, row, None)
+    }
+
+    /// As [`push_row`](Self::push_row), with the same row of a laser-off
+    /// frame whose scores are subtracted first (ambient rejection).
+    pub fn push_row_minus(&mut self, y: u16, row: &[u8], off: &[u8]) -> Result<bool, FrameError> {
+        self.push_row_inner(y, row, Some(off))
+    }
+
+    fn push_row_inner(
+        &mut self,
+        y: u16,
+        row: &[u8],
+        off: Option<&[u8]>,
+    ) -> Result<bool, FrameError> {
+        if !self.config.stripe.contains(y) {
+            return Ok(false);
+        }
+        if y == self.config.stripe.start {
+            self.begin();
+        } else if !self.in_frame || y != self.next_row {
+            return Err(FrameError::RowOrder {
+                got: y,
+                expected: if self.in_frame {
+                    self.next_row
+                } else {
+                    self.config.stripe.start
+                },
+            });
+        }
+        let w = self.width();
+        let (format, channel) = (self.config.format, self.config.channel);
+        if let Some(off) = off {
+            pixel::score_row(format, channel, off, &mut self.ambient[..w])?;
+        }
+        pixel::score_row(format, channel, row, &mut self.scores[..w])?;
+        if off.is_some() {
+            pixel::subtract_ambient(&mut self.scores[..w], &self.ambient[..w]);
+        }
+        self.label_scored_row(y);
+        Ok(true)
+    }
+
+    /// Labels the row now in `self.scores`.
+    fn label_scored_row(&mut self, y: u16) {
+        let w = self.width();
+        let scores = &self.scores[..w];
+        if runs::extract(scores, self.threshold, &mut self.runs).is_err() {
+            self.flags.runs_overflow = true;
+        }
+        // Statistics for the next frame's automatic threshold. Every row for
+        // the peaks (the line is thin), every fourth row for the histogram.
+        if matches!(self.config.threshold, Threshold::Auto) {
+            for (p, &s) in self.peaks[..w].iter_mut().zip(scores) {
+                *p = (*p).max(s);
+            }
+            if (y - self.config.stripe.start) % 4 == 0 {
+                self.hist.add_row(scores);
+            }
+        }
+        self.profile.push_row(y, scores, &self.runs, self.threshold);
+        self.labeler.push_checked(y, &self.runs);
+        self.next_row = y + 1;
+    }
+
+    /// Ends the frame after its last stripe row and returns its numbers. The
+    /// blobs and the profile stay readable until the next frame begins.
+    pub fn finish(&mut self) -> Result<FrameSummary, FrameError> {
+        if !self.in_frame || self.next_row != self.config.stripe.end {
+            return Err(FrameError::Incomplete {
+                expected: if self.in_frame {
+                    self.next_row
+                } else {
+                    self.config.stripe.start
+                },
+            });
+        }
+        self.in_frame = false;
+        let kept = self.labeler.finish().len() as u32;
+        self.profile.finish();
+        self.flags = self.flags.with_label(self.labeler.flags());
+        if matches!(self.config.threshold, Threshold::Auto) {
+            self.next_auto = Some(self.auto_from_stats());
+        }
+        let line_columns = self.profile.iter().filter(|(_, p)| p.is_some()).count() as u16;
+        Ok(FrameSummary {
+            threshold: self.threshold,
+            rows: self.config.stripe.len(),
+            runs: self.labeler.runs_total(),
+            blobs_total: self.labeler.blobs_total(),
+            blobs_kept: kept,
+            blobs_dropped: self.labeler.blobs_dropped(),
+            line_columns,
+            flags: self.flags,
+        })
+    }
+
+    /// Runs a whole frame held in memory: `stride` bytes per row, rows from
+    /// the top of the frame. With `prime`, an automatic threshold is first
+    /// chosen from this frame itself (independent frames); otherwise from the
+    /// previous frame's statistics (a stream), priming only the first frame.
+    pub fn process_frame(
+        &mut self,
+        frame: &[u8],
+        stride: usize,
+        prime: bool,
+    ) -> Result<FrameSummary, FrameError> {
+        self.process_inner(frame, stride, None, prime)
+    }
+
+    /// As [`process_frame`](Self::process_frame), subtracting a laser-off
+    /// frame of the same layout.
+    pub fn process_frame_minus(
+        &mut self,
+        frame: &[u8],
+        off: &[u8],
+        stride: usize,
+        prime: bool,
+    ) -> Result<FrameSummary, FrameError> {
+        self.process_inner(frame, stride, Some(off), prime)
+    }
+
+    fn process_inner(
+        &mut self,
+        frame: &[u8],
+        stride: usize,
+        off: Option<&[u8]>,
+        prime: bool,
+    ) -> Result<FrameSummary, FrameError> {
+        self.check_frame(frame, stride)?;
+        if let Some(off) = off {
+            self.check_frame(off, stride)?;
+        }
+        let auto = matches!(self.config.threshold, Threshold::Auto);
+        if auto && off.is_none() && (prime || self.next_auto.is_none()) {
+            self.prime(frame, stride)?;
+        }
+        if auto && off.is_some() && (prime || self.next_auto.is_none()) {
+            self.prime_minus(frame, off.unwrap_or(frame), stride)?;
+        }
+        for y in self.config.stripe.start..self.config.stripe.end {
+            let at = y as usize * stride;
+            match off {
+                Some(off) => self.push_row_minus(y, &frame[at..], &off[at..])?,
+                None => self.push_row(y, &frame[at..])?,
+            };
+        }
+        self.finish()
+    }
+
+    fn prime_minus(&mut self, frame: &[u8], off: &[u8], stride: usize) -> Result<(), FrameError> {
+        let w = self.width();
+        let (format, channel) = (self.config.format, self.config.channel);
+        self.hist.clear();
+        self.peaks[..w].fill(0);
+        for y in self.config.stripe.start..self.config.stripe.end {
+            let at = y as usize * stride;
+            pixel::score_row(format, channel, &off[at..], &mut self.ambient[..w])?;
+            pixel::score_row(format, channel, &frame[at..], &mut self.scores[..w])?;
+            pixel::subtract_ambient(&mut self.scores[..w], &self.ambient[..w]);
+            self.hist.add_row(&self.scores[..w]);
+            for (p, &s) in self.peaks[..w].iter_mut().zip(&self.scores[..w]) {
+                *p = (*p).max(s);
+            }
+        }
+        self.next_auto = Some(self.auto_from_stats());
+        Ok(())
+    }
+
+    /// The blobs of the last finished frame (after the area filter).
+    pub fn blobs(&self) -> &[Blob] {
+        self.labeler.blobs()
+    }
+
+    /// The line profile of the last finished frame.
+    pub fn profile(&self) -> &LineProfile<W> {
+        &self.profile
+    }
+
+    /// The threshold the current or last frame uses.
+    pub fn threshold(&self) -> u8 {
+        self.threshold
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Span;
+    use crate::pixel::PixelFormat;
+
+    type Small = Detector<16, 8, 16, 8>;
+
+    fn gray_config(w: u16, h: u16) -> Config {
+        let mut c = Config::new(w, h, PixelFormat::Gray8);
+        c.stripe = Span::new(0, h);
+        c.corridor = Span::new(0, w);
+        c.threshold = Threshold::Fixed(100);
+        c.min_area = 1;
+        c
+    }
+
+    #[test]
+    fn a_horizontal_line_is_one_blob_and_a_full_profile() {
+        let (w, h) = (16u16, 8u16);
+        let mut frame = [0u8; 128];
+        frame[3 * 16..4 * 16].fill(200);
+        let mut d = Small::new(gray_config(w, h)).unwrap();
+        let s = d.process_frame(&frame, 16, false).unwrap();
+        assert_eq!(s.blobs_kept, 1);
+        assert_eq!(s.line_columns, 16);
+        assert!(!s.flags.overflow());
+        let b = d.blobs()[0];
+        assert_eq!(
+            (b.area, b.left, b.top, b.width(), b.height()),
+            (16, 0, 3, 16, 1)
+        );
+        assert_eq!(d.profile().at(5).unwrap().row, 3.0);
+    }
+
+    #[test]
+    fn rows_out_of_order_or_missing_are_errors() {
+        let mut d = Small::new(gray_config(16, 8)).unwrap();
+        let row = [0u8; 16];
+        assert_eq!(
+            d.push_row(1, &row),
+            Err(FrameError::RowOrder {
+                got: 1,
+                expected: 0
+            })
+        );
+        d.push_row(0, &row).unwrap();
+        assert_eq!(
+            d.push_row(2, &row),
+            Err(FrameError::RowOrder {
+                got: 2,
+                expected: 1
+            })
+        );
+        assert_eq!(d.finish(), Err(FrameError::Incomplete { expected: 1 }));
+        assert!(matches!(
+            d.push_row(1, &row[..3]),
+            Err(FrameError::Pixel(_))
+        ));
+        assert!(matches!(
+            d.process_frame(&[0; 100], 16, false),
+            Err(FrameError::ShortFrame { .. })
+        ));
+    }
+
+    #[test]
+    fn noise_overflows_runs_and_is_flagged() {
+        let mut d: Detector<16, 2, 4, 8> = Detector::new(gray_config(16, 2)).unwrap();
+        let mut frame = [0u8; 32];
+        for (i, v) in frame.iter_mut().enumerate() {
+            *v = if i % 2 == 0 { 255 } else { 0 };
+        }
+        let s = d.process_frame(&frame, 16, false).unwrap();
+        assert!(s.flags.runs_overflow);
+        assert!(s.flags.overflow());
+    }
+
+    #[test]
+    fn auto_threshold_finds_a_line_on_a_bright_floor() {
+        let (w, h) = (16u16, 8u16);
+        let mut c = gray_config(w, h);
+        c.threshold = Threshold::Auto;
+        let mut frame = [0u8; 128];
+        for (i, v) in frame.iter_mut().enumerate() {
+            *v = 120 + (i * 37 % 11) as u8;
+        }
+        frame[5 * 16..6 * 16].fill(230);
+        let mut d = Small::new(c).unwrap();
+        let s = d.process_frame(&frame, 16, true).unwrap();
+        assert!(s.threshold > 130 && s.threshold < 230, "{}", s.threshold);
+        assert_eq!(d.blobs().len(), 1);
+        assert_eq!(d.blobs()[0].top, 5);
+    }
+
+    #[test]
+    fn laser_off_frame_is_subtracted() {
+        let mut frame = [0u8; 128];
+        frame.fill(150); // bright ambient everywhere
+        let off = frame;
+        frame[2 * 16..3 * 16].fill(255);
+        let mut d = Small::new(gray_config(16, 8)).unwrap();
+        // Without the reference the whole frame is laser: one big blob.
+        d.process_frame(&frame, 16, false).unwrap();
+        assert_eq!(d.blobs()[0].area, 128);
+        // With it only the line is (255 - 150 = 105 > 100).
+        let s = d.process_frame_minus(&frame, &off, 16, false).unwrap();
+        assert_eq!(s.blobs_kept, 1);
+        assert_eq!((d.blobs()[0].top, d.blobs()[0].area), (2, 16));
+    }
+}

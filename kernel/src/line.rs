@@ -1,0 +1,216 @@
+//! The line profile: where the laser is in every column.
+//!
+//! Built in the same pass as the labelling, from the same runs. In each
+//! column the laser pixels form vertical *segments* (consecutive laser rows).
+//! The profile keeps, per column, the segment with the largest total excess
+//! score (score − threshold), and reports its score-weighted centroid row
+//! (sub-pixel) and that total as the strength. Using the strongest segment
+//! rather than every laser pixel of the column keeps an isolated noise pixel
+//! or a faint reflection rows away from moving the line: the centroid of all
+//! pixels would land between them, on no surface at all.
+//!
+//! Memory: 20 bytes per column (the open segment and the best one).
+
+use crate::runs::Run;
+
+/// The laser in one column.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct LinePoint {
+    /// Sub-pixel row of the line, full-frame coordinates.
+    pub row: f32,
+    /// Total excess score of the segment (Σ (score − threshold)).
+    pub strength: u32,
+    /// Rows in the segment.
+    pub thickness: u16,
+}
+
+#[derive(Clone, Copy, Default)]
+struct Column {
+    /// Open segment: Σw, Σw·(y − top), last row (+1, 0 = none).
+    sum_w: u32,
+    sum_wy: u32,
+    last: u16,
+    rows: u16,
+    /// Best finished segment so far.
+    best_w: u32,
+    best_wy: u32,
+    best_rows: u16,
+    segments: u16,
+}
+
+impl Column {
+    const EMPTY: Column = Column {
+        sum_w: 0,
+        sum_wy: 0,
+        last: 0,
+        rows: 0,
+        best_w: 0,
+        best_wy: 0,
+        best_rows: 0,
+        segments: 0,
+    };
+
+    #[inline]
+    fn close(&mut self) {
+        if self.sum_w > self.best_w {
+            self.best_w = self.sum_w;
+            self.best_wy = self.sum_wy;
+            self.best_rows = self.rows;
+        }
+        self.sum_w = 0;
+        self.sum_wy = 0;
+        self.rows = 0;
+        self.last = 0;
+    }
+}
+
+/// Per-column line positions for frames up to `W` pixels wide.
+pub struct LineProfile<const W: usize> {
+    cols: [Column; W],
+    width: u16,
+    top: u16,
+    finished: bool,
+}
+
+impl<const W: usize> LineProfile<W> {
+    /// An empty profile.
+    pub fn new() -> Self {
+        const { assert!(W > 0 && W <= u16::MAX as usize, "W must be in 1..=65535") };
+        LineProfile {
+            cols: [Column::EMPTY; W],
+            width: 0,
+            top: 0,
+            finished: false,
+        }
+    }
+
+    /// Starts a frame of `width` columns whose stripe begins at row `top`.
+    pub fn reset(&mut self, width: u16, top: u16) {
+        self.width = width.min(W as u16);
+        self.top = top;
+        self.finished = false;
+        for c in &mut self.cols[..self.width as usize] {
+            *c = Column::EMPTY;
+        }
+    }
+
+    /// Adds the laser pixels of row `y`: `runs` over `scores`, each weighted
+    /// by its excess over `threshold`.
+    pub fn push_row(&mut self, y: u16, scores: &[u8], runs: &[Run], threshold: u8) {
+        let stamp = y.wrapping_sub(self.top).wrapping_add(1);
+        let dy = y.wrapping_sub(self.top) as u32;
+        let w = (self.width as usize).min(scores.len());
+        for run in runs {
+            let (s, e) = (run.start as usize, (run.end as usize).min(w));
+            if s >= e {
+                continue;
+            }
+            for (c, &v) in self.cols[s..e].iter_mut().zip(&scores[s..e]) {
+                if c.last != stamp.wrapping_sub(1) || c.last == 0 {
+                    if c.rows > 0 {
+                        c.close();
+                    }
+                    c.segments = c.segments.saturating_add(1);
+                }
+                let wgt = v.saturating_sub(threshold) as u32;
+                c.sum_w += wgt;
+                c.sum_wy += wgt * dy;
+                c.rows += 1;
+                c.last = stamp;
+            }
+        }
+    }
+
+    /// Closes every open segment. Called once at the end of the frame.
+    pub fn finish(&mut self) {
+        if !self.finished {
+            for c in &mut self.cols[..self.width as usize] {
+                c.close();
+            }
+            self.finished = true;
+        }
+    }
+
+    /// Columns in the profile.
+    pub fn width(&self) -> u16 {
+        self.width
+    }
+
+    /// The line in column `x`, `None` when it has no laser (or is beyond the
+    /// width). Meaningful after [`finish`](Self::finish).
+    pub fn at(&self, x: u16) -> Option<LinePoint> {
+        let c = self.cols.get(x as usize).filter(|_| x < self.width)?;
+        if c.best_rows == 0 {
+            return None;
+        }
+        let rel = if c.best_w == 0 {
+            0.0
+        } else {
+            c.best_wy as f32 / c.best_w as f32
+        };
+        Some(LinePoint {
+            row: self.top as f32 + rel,
+            strength: c.best_w,
+            thickness: c.best_rows,
+        })
+    }
+
+    /// Number of separate vertical laser segments seen in column `x`.
+    pub fn segments(&self, x: u16) -> u16 {
+        self.cols
+            .get(x as usize)
+            .filter(|_| x < self.width)
+            .map_or(0, |c| c.segments)
+    }
+
+    /// The columns `0..width` with their line points.
+    pub fn iter(&self) -> impl Iterator<Item = (u16, Option<LinePoint>)> + '_ {
+        (0..self.width).map(move |x| (x, self.at(x)))
+    }
+}
+
+impl<const W: usize> Default for LineProfile<W> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn run(s: u16, e: u16) -> Run {
+        Run { start: s, end: e }
+    }
+
+    #[test]
+    fn weighted_centroid_of_one_segment() {
+        let mut p: LineProfile<4> = LineProfile::new();
+        p.reset(4, 100);
+        p.push_row(100, &[0, 20, 0, 0], &[run(1, 2)], 10);
+        p.push_row(101, &[0, 40, 0, 0], &[run(1, 2)], 10);
+        p.finish();
+        let pt = p.at(1).unwrap();
+        // weights 10 and 30 at rows 100 and 101
+        assert!((pt.row - 100.75).abs() < 1e-6);
+        assert_eq!((pt.strength, pt.thickness), (40, 2));
+        assert_eq!(p.at(0), None);
+        assert_eq!(p.at(9), None);
+    }
+
+    #[test]
+    fn strongest_segment_wins_over_noise() {
+        let mut p: LineProfile<1> = LineProfile::new();
+        p.reset(1, 0);
+        p.push_row(0, &[30], &[run(0, 1)], 10); // lone noise pixel
+        for y in 5..8 {
+            p.push_row(y, &[90], &[run(0, 1)], 10);
+        }
+        p.push_row(12, &[50], &[run(0, 1)], 10);
+        p.finish();
+        let pt = p.at(0).unwrap();
+        assert!((pt.row - 6.0).abs() < 1e-6);
+        assert_eq!(p.segments(0), 3);
+    }
+}

@@ -1,0 +1,372 @@
+//! Pixel formats and laser scores.
+//!
+//! A camera row arrives in the camera's own layout and is turned into one
+//! *score* byte per pixel: how laser-like the pixel is. A pixel is laser when
+//! its score is strictly greater than the threshold (OpenCV's
+//! `THRESH_BINARY`).
+//!
+//! | channel | score |
+//! | --- | --- |
+//! | [`Channel::Red`] | R |
+//! | [`Channel::Redness`] | R − max(G, B), saturating at 0 |
+//! | [`Channel::Luma`] | Y (BT.601, `(77R + 150G + 29B) >> 8` for RGB) |
+//! | [`Channel::Cr`] | 2 · (V − 128), saturating at 0 and 255 (YUV formats only) |
+//!
+//! For YUYV/UYVY, [`Channel::Redness`] is computed from the chroma bytes
+//! alone: with BT.601, R − G = 0.344·U' + 2.116·V' and R − B = 1.402·V' −
+//! 1.772·U' (U' = U − 128, V' = V − 128); Y cancels, so no RGB conversion is
+//! needed. [`Channel::Red`] for YUV is Y + 1.402·V'.
+
+/// How the bytes of one row are laid out.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
+pub enum PixelFormat {
+    /// One byte per pixel, luminance.
+    Gray8,
+    /// Three bytes per pixel: R, G, B.
+    Rgb24,
+    /// Three bytes per pixel: B, G, R.
+    Bgr24,
+    /// Four bytes per pixel: R, G, B, A.
+    Rgba32,
+    /// Four bytes per pixel: B, G, R, A.
+    Bgra32,
+    /// Packed 4:2:2, `Y0 U Y1 V` per pixel pair (V4L2 `YUYV`).
+    Yuyv,
+    /// Packed 4:2:2, `U Y0 V Y1` per pixel pair (V4L2 `UYVY`).
+    Uyvy,
+}
+
+impl PixelFormat {
+    /// Bytes one row of `width` pixels occupies (without stride padding).
+    ///
+    /// Packed 4:2:2 formats store pixels in pairs, so an odd width still
+    /// needs a whole final pair.
+    pub const fn row_bytes(self, width: usize) -> usize {
+        match self {
+            PixelFormat::Gray8 => width,
+            PixelFormat::Rgb24 | PixelFormat::Bgr24 => width * 3,
+            PixelFormat::Rgba32 | PixelFormat::Bgra32 => width * 4,
+            PixelFormat::Yuyv | PixelFormat::Uyvy => width.div_ceil(2) * 4,
+        }
+    }
+
+    /// True for the packed YUV formats, which carry chroma.
+    pub const fn is_yuv(self) -> bool {
+        matches!(self, PixelFormat::Yuyv | PixelFormat::Uyvy)
+    }
+
+    /// True for formats from which R can be recovered.
+    pub const fn has_colour(self) -> bool {
+        !matches!(self, PixelFormat::Gray8)
+    }
+
+    /// Whether `channel` can be computed from this format.
+    pub const fn supports(self, channel: Channel) -> bool {
+        match channel {
+            Channel::Luma => true,
+            Channel::Red | Channel::Redness => self.has_colour(),
+            Channel::Cr => self.is_yuv(),
+        }
+    }
+}
+
+/// Which laser score to compute per pixel.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
+pub enum Channel {
+    /// The red value alone (the 2022 thesis).
+    Red,
+    /// R − max(G, B): a red laser is red, a lit beige floor is not.
+    #[default]
+    Redness,
+    /// Brightness, for grey cameras or infrared lasers.
+    Luma,
+    /// The V (Cr) chroma of a YUV camera, read without conversion.
+    Cr,
+}
+
+/// Why a row could not be scored.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
+pub enum PixelError {
+    /// The row holds fewer bytes than the format needs for the width.
+    ShortRow {
+        /// Bytes needed.
+        needed: usize,
+        /// Bytes given.
+        got: usize,
+    },
+    /// The channel cannot be computed from this format (e.g. `Cr` from RGB).
+    Unsupported,
+}
+
+impl core::fmt::Display for PixelError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            PixelError::ShortRow { needed, got } => {
+                write!(f, "row has {got} bytes, the format needs {needed}")
+            }
+            PixelError::Unsupported => f.write_str("channel not available in this pixel format"),
+        }
+    }
+}
+
+impl core::error::Error for PixelError {}
+
+#[inline(always)]
+fn redness(r: u8, g: u8, b: u8) -> u8 {
+    r.saturating_sub(g.max(b))
+}
+
+#[inline(always)]
+fn luma(r: u8, g: u8, b: u8) -> u8 {
+    ((77 * r as u32 + 150 * g as u32 + 29 * b as u32) >> 8) as u8
+}
+
+#[inline(always)]
+fn clamp_u8(v: i32) -> u8 {
+    v.clamp(0, 255) as u8
+}
+
+/// Redness of a YUV pixel from its chroma alone (fixed point, 1/256 units).
+#[inline(always)]
+fn yuv_redness(u: u8, v: u8) -> u8 {
+    let u = u as i32 - 128;
+    let v = v as i32 - 128;
+    let r_g = 88 * u + 542 * v; // 0.344, 2.116
+    let r_b = 359 * v - 454 * u; // 1.402, 1.772
+    clamp_u8(r_g.min(r_b) >> 8)
+}
+
+#[inline(always)]
+fn yuv_red(y: u8, v: u8) -> u8 {
+    clamp_u8(y as i32 + ((359 * (v as i32 - 128)) >> 8))
+}
+
+#[inline(always)]
+fn yuv_cr(v: u8) -> u8 {
+    clamp_u8(2 * (v as i32 - 128))
+}
+
+#[inline(always)]
+fn rgb_score(channel: Channel, r: u8, g: u8, b: u8) -> u8 {
+    match channel {
+        Channel::Red => r,
+        Channel::Redness => redness(r, g, b),
+        Channel::Luma => luma(r, g, b),
+        Channel::Cr => 0,
+    }
+}
+
+fn score_rgb<const N: usize>(
+    src: &[u8],
+    out: &mut [u8],
+    channel: Channel,
+    [ri, gi, bi]: [usize; 3],
+) {
+    // Monomorphised per channel so the inner loop has no match.
+    fn go<const N: usize>(
+        src: &[u8],
+        out: &mut [u8],
+        idx: [usize; 3],
+        f: impl Fn(u8, u8, u8) -> u8,
+    ) {
+        for (o, px) in out.iter_mut().zip(src.chunks_exact(N)) {
+            *o = f(px[idx[0]], px[idx[1]], px[idx[2]]);
+        }
+    }
+    let idx = [ri, gi, bi];
+    match channel {
+        Channel::Red => go::<N>(src, out, idx, |r, _, _| r),
+        Channel::Redness => go::<N>(src, out, idx, redness),
+        Channel::Luma => go::<N>(src, out, idx, luma),
+        Channel::Cr => go::<N>(src, out, idx, |r, g, b| rgb_score(Channel::Cr, r, g, b)),
+    }
+}
+
+/// Byte offsets of `[Y0, U, Y1, V]` inside one packed 4:2:2 pair.
+const fn yuv_offsets(format: PixelFormat) -> [usize; 4] {
+    match format {
+        PixelFormat::Uyvy => [1, 0, 3, 2],
+        _ => [0, 1, 2, 3],
+    }
+}
+
+fn score_yuv(src: &[u8], out: &mut [u8], channel: Channel, format: PixelFormat) {
+    let [y0, u, y1, v] = yuv_offsets(format);
+    let mut pairs = out.chunks_mut(2).zip(src.chunks_exact(4));
+    macro_rules! each {
+        (|$p:ident| $a:expr, $b:expr) => {
+            for (o, $p) in &mut pairs {
+                o[0] = $a;
+                if let Some(o1) = o.get_mut(1) {
+                    *o1 = $b;
+                }
+            }
+        };
+    }
+    match channel {
+        Channel::Luma => each!(|p| p[y0], p[y1]),
+        Channel::Cr => each!(|p| yuv_cr(p[v]), yuv_cr(p[v])),
+        Channel::Redness => each!(|p| yuv_redness(p[u], p[v]), yuv_redness(p[u], p[v])),
+        Channel::Red => each!(|p| yuv_red(p[y0], p[v]), yuv_red(p[y1], p[v])),
+    }
+}
+
+/// Scores the first `out.len()` pixels of `src` into `out`.
+///
+/// `src` must hold at least [`PixelFormat::row_bytes`]`(out.len())` bytes;
+/// extra bytes (stride padding) are ignored.
+pub fn score_row(
+    format: PixelFormat,
+    channel: Channel,
+    src: &[u8],
+    out: &mut [u8],
+) -> Result<(), PixelError> {
+    let needed = format.row_bytes(out.len());
+    if src.len() < needed {
+        return Err(PixelError::ShortRow {
+            needed,
+            got: src.len(),
+        });
+    }
+    if !format.supports(channel) {
+        return Err(PixelError::Unsupported);
+    }
+    let src = &src[..needed];
+    match format {
+        PixelFormat::Gray8 => out.copy_from_slice(src),
+        PixelFormat::Rgb24 => score_rgb::<3>(src, out, channel, [0, 1, 2]),
+        PixelFormat::Bgr24 => score_rgb::<3>(src, out, channel, [2, 1, 0]),
+        PixelFormat::Rgba32 => score_rgb::<4>(src, out, channel, [0, 1, 2]),
+        PixelFormat::Bgra32 => score_rgb::<4>(src, out, channel, [2, 1, 0]),
+        PixelFormat::Yuyv | PixelFormat::Uyvy => score_yuv(src, out, channel, format),
+    }
+    Ok(())
+}
+
+/// Subtracts an ambient (laser-off) score row, saturating at zero.
+pub fn subtract_ambient(scores: &mut [u8], ambient: &[u8]) {
+    for (s, a) in scores.iter_mut().zip(ambient) {
+        *s = s.saturating_sub(*a);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rgb_channels() {
+        let row = [200u8, 50, 60, 10, 20, 30];
+        let mut out = [0u8; 2];
+        score_row(PixelFormat::Rgb24, Channel::Red, &row, &mut out).unwrap();
+        assert_eq!(out, [200, 10]);
+        score_row(PixelFormat::Rgb24, Channel::Redness, &row, &mut out).unwrap();
+        assert_eq!(out, [140, 0]);
+        score_row(PixelFormat::Bgr24, Channel::Red, &row, &mut out).unwrap();
+        assert_eq!(out, [60, 30]);
+        score_row(
+            PixelFormat::Rgba32,
+            Channel::Redness,
+            &[9, 1, 2, 255],
+            &mut out[..1],
+        )
+        .unwrap();
+        assert_eq!(out[0], 7);
+    }
+
+    #[test]
+    fn luma_of_white_is_255() {
+        let mut out = [0u8; 1];
+        score_row(
+            PixelFormat::Rgb24,
+            Channel::Luma,
+            &[255, 255, 255],
+            &mut out,
+        )
+        .unwrap();
+        assert_eq!(out, [255]);
+    }
+
+    #[test]
+    fn short_rows_and_bad_channels_are_errors() {
+        let mut out = [0u8; 3];
+        assert_eq!(
+            score_row(PixelFormat::Rgb24, Channel::Red, &[0; 8], &mut out),
+            Err(PixelError::ShortRow { needed: 9, got: 8 })
+        );
+        assert_eq!(
+            score_row(PixelFormat::Rgb24, Channel::Cr, &[0; 9], &mut out),
+            Err(PixelError::Unsupported)
+        );
+        assert_eq!(
+            score_row(PixelFormat::Gray8, Channel::Redness, &[0; 3], &mut out),
+            Err(PixelError::Unsupported)
+        );
+    }
+
+    #[test]
+    fn yuyv_odd_width_uses_a_whole_pair() {
+        assert_eq!(PixelFormat::Yuyv.row_bytes(3), 8);
+        let row = [10u8, 128, 20, 128, 30, 128, 40, 128];
+        let mut out = [0u8; 3];
+        score_row(PixelFormat::Yuyv, Channel::Luma, &row, &mut out).unwrap();
+        assert_eq!(out, [10, 20, 30]);
+        let uyvy = [128u8, 10, 128, 20];
+        score_row(PixelFormat::Uyvy, Channel::Luma, &uyvy, &mut out[..2]).unwrap();
+        assert_eq!(&out[..2], &[10, 20]);
+    }
+
+    /// BT.601 round trip: a saturated red pixel converted to YUV keeps a
+    /// high redness, a grey one has none.
+    #[test]
+    fn yuv_redness_matches_rgb() {
+        fn to_yuv(r: f32, g: f32, b: f32) -> (u8, u8, u8) {
+            let y = 0.299 * r + 0.587 * g + 0.114 * b;
+            let u = 128.0 + (b - y) / 1.772;
+            let v = 128.0 + (r - y) / 1.402;
+            (y as u8, u as u8, v as u8)
+        }
+        for &(r, g, b) in &[
+            (250.0, 60.0, 70.0),
+            (200.0, 190.0, 180.0),
+            (120.0, 40.0, 30.0),
+        ] {
+            let (y, u, v) = to_yuv(r, g, b);
+            let want = (r - f32::max(g, b)).max(0.0);
+            let got = yuv_redness(u, v) as f32;
+            assert!(
+                (got - want).abs() <= 4.0,
+                "rgb {r},{g},{b}: {got} vs {want}"
+            );
+            let red = yuv_red(y, v) as f32;
+            assert!((red - r).abs() <= 4.0);
+        }
+    }
+
+    #[test]
+    fn cr_is_zero_for_grey() {
+        let mut out = [9u8; 2];
+        score_row(
+            PixelFormat::Yuyv,
+            Channel::Cr,
+            &[100, 128, 100, 128],
+            &mut out,
+        )
+        .unwrap();
+        assert_eq!(out, [0, 0]);
+        score_row(
+            PixelFormat::Yuyv,
+            Channel::Cr,
+            &[100, 128, 100, 200],
+            &mut out,
+        )
+        .unwrap();
+        assert_eq!(out, [144, 144]);
+    }
+}

@@ -1,0 +1,1 @@
+//! Range by triangulation (filled in by the range work).

@@ -1,0 +1,40 @@
+//! `laserline`: the thin std program around `laserline-kernel`.
+//!
+//! Parsing, I/O and hardware only; every decision is made by the kernel.
+
+mod frames;
+mod options;
+mod replay;
+mod report;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// Laser line obstacle detector for mobile robots.
+#[derive(Parser, Debug)]
+#[command(name = "laserline", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Run the detector on image files or folders (PNG, JPEG, PPM/PGM), one
+    /// JSON line per frame on stdout.
+    Replay(replay::ReplayArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Replay(a) => replay::run(a),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("laserline: error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}

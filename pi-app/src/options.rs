@@ -1,0 +1,119 @@
+//! Options shared by `run`, `replay` and `bench`, and their translation into
+//! a kernel [`Config`].
+
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use laserline_kernel::{Channel, Config, Connectivity, PixelFormat, Span, Threshold};
+
+/// The detector options of `../shared/DESIGN.md` §4.
+#[derive(Args, Debug, Clone)]
+pub struct DetectArgs {
+    /// Stripe rows as fractions of the height, `A:B` (e.g. `0.70:0.90`).
+    #[arg(long, default_value = "0.70:0.90")]
+    pub stripe: String,
+    /// Corridor columns as fractions of the width, `A:B`.
+    #[arg(long, default_value = "0.30:0.70")]
+    pub corridor: String,
+    /// Laser score: red, redness, luma or cr.
+    #[arg(long, default_value = "redness")]
+    pub channel: String,
+    /// Score threshold (a pixel is laser when its score is greater), or `auto`.
+    #[arg(long, default_value = "auto")]
+    pub threshold: String,
+    /// Smallest blob kept, pixels (inclusive).
+    #[arg(long, default_value_t = 3, allow_negative_numbers = true)]
+    pub min_area: i64,
+    /// Largest blob kept, as a fraction of the stripe area (inclusive).
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    pub max_area: f64,
+    /// Pixel connectivity, 4 or 8.
+    #[arg(long, default_value_t = 8)]
+    pub connectivity: u8,
+    /// Include the blob list in each JSON line.
+    #[arg(long)]
+    pub blobs: bool,
+}
+
+/// A fraction pair `A:B` with `0 <= A < B <= 1`.
+pub fn parse_fractions(flag: &str, s: &str) -> Result<(f32, f32)> {
+    let (a, b) = s
+        .split_once(':')
+        .with_context(|| format!("--{flag} {s:?}: expected A:B with fractions, e.g. 0.70:0.90"))?;
+    let a: f32 = a
+        .trim()
+        .parse()
+        .with_context(|| format!("--{flag} {s:?}: {a:?} is not a number"))?;
+    let b: f32 = b
+        .trim()
+        .parse()
+        .with_context(|| format!("--{flag} {s:?}: {b:?} is not a number"))?;
+    if !(a.is_finite() && b.is_finite() && (0.0..1.0).contains(&a) && a < b && b <= 1.0) {
+        bail!("--{flag} {s:?}: need 0 <= A < B <= 1");
+    }
+    Ok((a, b))
+}
+
+pub fn parse_channel(s: &str) -> Result<Channel> {
+    Ok(match s {
+        "red" => Channel::Red,
+        "redness" => Channel::Redness,
+        "luma" => Channel::Luma,
+        "cr" => Channel::Cr,
+        _ => bail!("--channel {s:?}: expected red, redness, luma or cr"),
+    })
+}
+
+pub fn parse_threshold(s: &str) -> Result<Threshold> {
+    if s == "auto" {
+        return Ok(Threshold::Auto);
+    }
+    let n: u8 = s
+        .parse()
+        .map_err(|_| anyhow::anyhow!("--threshold {s:?}: expected 0..=255 or auto"))?;
+    Ok(Threshold::Fixed(n))
+}
+
+impl DetectArgs {
+    /// Checks the options that do not depend on the frame size.
+    pub fn validate(&self) -> Result<()> {
+        parse_fractions("stripe", &self.stripe)?;
+        parse_fractions("corridor", &self.corridor)?;
+        parse_channel(&self.channel)?;
+        parse_threshold(&self.threshold)?;
+        if self.min_area < 0 {
+            bail!("--min-area {}: must be >= 0", self.min_area);
+        }
+        if !(self.max_area > 0.0 && self.max_area <= 1.0) {
+            bail!("--max-area {}: must be a fraction in (0, 1]", self.max_area);
+        }
+        if self.connectivity != 4 && self.connectivity != 8 {
+            bail!("--connectivity {}: expected 4 or 8", self.connectivity);
+        }
+        Ok(())
+    }
+
+    /// The kernel configuration for frames of this size and format.
+    pub fn config(&self, width: u32, height: u32, format: PixelFormat) -> Result<Config> {
+        self.validate()?;
+        let (w, h) = (to_u16("width", width)?, to_u16("height", height)?);
+        let mut c = Config::new(w, h, format);
+        let (a, b) = parse_fractions("stripe", &self.stripe)?;
+        c.stripe = Span::from_fractions(a, b, h).context("--stripe: empty for this frame")?;
+        let (a, b) = parse_fractions("corridor", &self.corridor)?;
+        c.corridor = Span::from_fractions(a, b, w).context("--corridor: empty for this frame")?;
+        c.channel = parse_channel(&self.channel)?;
+        c.threshold = parse_threshold(&self.threshold)?;
+        c.min_area = self.min_area.min(u32::MAX as i64) as u32;
+        c.max_area_fraction = self.max_area as f32;
+        c.connectivity = if self.connectivity == 4 {
+            Connectivity::Four
+        } else {
+            Connectivity::Eight
+        };
+        Ok(c)
+    }
+}
+
+fn to_u16(what: &str, v: u32) -> Result<u16> {
+    u16::try_from(v).map_err(|_| anyhow::anyhow!("{what} {v} is too large (at most 65535)"))
+}

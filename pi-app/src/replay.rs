@@ -1,0 +1,110 @@
+//! `laserline replay`: files in, JSON lines out.
+
+use crate::frames;
+use crate::options::DetectArgs;
+use crate::report::{BlobJson, FrameLine};
+use anyhow::Result;
+use clap::Args;
+use laserline_kernel::decide::{self, Decision};
+use laserline_kernel::Detector;
+use std::io::Write;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+/// The detector the app uses: up to 4096 columns, every capacity at its
+/// worst case so that only a pathological frame can overflow.
+pub type AppDetector = Detector<4096, 2048, 4096, 1024>;
+
+#[derive(Args, Debug)]
+pub struct ReplayArgs {
+    #[command(flatten)]
+    pub detect: DetectArgs,
+    /// Image files or folders, processed in order (folders sorted by name).
+    #[arg(required = true)]
+    pub paths: Vec<PathBuf>,
+}
+
+pub fn run(a: ReplayArgs) -> Result<ExitCode> {
+    a.detect.validate()?;
+    let files = frames::expand(&a.paths)?;
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    let mut failed = 0usize;
+    let mut det: Option<(Box<AppDetector>, (u32, u32, laserline_kernel::PixelFormat))> = None;
+    for path in &files {
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| path.display().to_string());
+        match process(&a, path, &name, &mut det) {
+            Ok(line) => {
+                serde_json::to_writer(&mut out, &line)?;
+                out.write_all(b"\n")?;
+                out.flush()?;
+            }
+            Err(e) => {
+                failed += 1;
+                eprintln!("laserline: {e:#}");
+            }
+        }
+    }
+    if failed > 0 {
+        eprintln!("laserline: {failed} of {} frames failed", files.len());
+        return Ok(ExitCode::from(1));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+type Slot = Option<(Box<AppDetector>, (u32, u32, laserline_kernel::PixelFormat))>;
+
+fn process(
+    a: &ReplayArgs,
+    path: &std::path::Path,
+    name: &str,
+    det: &mut Slot,
+) -> Result<FrameLine> {
+    let frame = frames::load(path)?;
+    let key = (frame.width, frame.height, frame.format);
+    if det.as_ref().map(|d| d.1) != Some(key) {
+        let cfg = a
+            .detect
+            .config(frame.width, frame.height, frame.format)
+            .map_err(|e| anyhow::anyhow!("{}: {e:#}", path.display()))?;
+        let d = AppDetector::new(cfg).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        *det = Some((Box::new(d), key));
+    }
+    let Some((d, _)) = det.as_mut() else {
+        unreachable!()
+    };
+    let t0 = Instant::now();
+    let summary = d
+        .process_frame(&frame.data, frame.stride(), true)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    let kernel_us = t0.elapsed().as_secs_f64() * 1e6;
+    let cfg = *d.config();
+    let (thesis, _) = decide::thesis(d.blobs(), cfg.width);
+    let decision = if summary.flags.overflow() {
+        Decision::Stop
+    } else {
+        thesis
+    };
+    Ok(FrameLine {
+        frame: name.to_string(),
+        decision: decision.as_str(),
+        corridor_blocked: decision != Decision::Forward,
+        stripe: [cfg.stripe.start, cfg.stripe.end],
+        corridor: [cfg.corridor.start, cfg.corridor.end],
+        threshold: summary.threshold,
+        line_coverage: summary.line_columns as f32 / cfg.width as f32,
+        gaps: Vec::new(),
+        blobs: a
+            .detect
+            .blobs
+            .then(|| d.blobs().iter().map(BlobJson::from).collect()),
+        blob_count: summary.blobs_kept,
+        runs: summary.runs,
+        overflow: summary.flags.overflow(),
+        kernel_us,
+    })
+}

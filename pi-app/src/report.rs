@@ -1,0 +1,55 @@
+//! The JSON line per frame (`../shared/DESIGN.md` §4).
+
+use laserline_kernel::Blob;
+use serde::Serialize;
+
+#[derive(Serialize, Debug, Clone)]
+pub struct BlobJson {
+    pub area: u32,
+    pub left: u16,
+    pub top: u16,
+    pub width: u16,
+    pub height: u16,
+    pub cx: f64,
+    pub cy: f64,
+}
+
+impl From<&Blob> for BlobJson {
+    fn from(b: &Blob) -> Self {
+        BlobJson {
+            area: b.area,
+            left: b.left,
+            top: b.top,
+            width: b.width(),
+            height: b.height(),
+            cx: b.cx(),
+            cy: b.cy(),
+        }
+    }
+}
+
+#[derive(Serialize, Debug, Clone)]
+pub struct GapJson {
+    pub left: u16,
+    pub right: u16,
+    pub kind: &'static str,
+    pub distance_mm: Option<f32>,
+}
+
+#[derive(Serialize, Debug, Clone)]
+pub struct FrameLine {
+    pub frame: String,
+    pub decision: &'static str,
+    pub corridor_blocked: bool,
+    pub stripe: [u16; 2],
+    pub corridor: [u16; 2],
+    pub threshold: u8,
+    pub line_coverage: f32,
+    pub gaps: Vec<GapJson>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub blobs: Option<Vec<BlobJson>>,
+    pub blob_count: u32,
+    pub runs: u32,
+    pub overflow: bool,
+    pub kernel_us: f64,
+}
