@@ -74,6 +74,99 @@ pub fn thesis(blobs: &[Blob], width: u16) -> (Decision, ThesisWidths) {
     (d, w)
 }
 
+/// What a stretch of non-floor columns is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum GapKind {
+    /// The line is nearer than the floor (higher in the image for a camera
+    /// above the laser): something stands in the way.
+    Obstacle,
+    /// The line is farther than the floor, or gone: a hole or a drop.
+    Hole,
+    /// No line at all in these columns (could be a hole, a dark or
+    /// absorbing obstacle, or glare): never driven into.
+    Missing,
+}
+
+impl GapKind {
+    /// The word used in JSON output.
+    pub const fn as_str(&self) -> &'static str {
+        match self {
+            GapKind::Obstacle => "obstacle",
+            GapKind::Hole => "hole",
+            GapKind::Missing => "missing",
+        }
+    }
+}
+
+/// A stretch of columns `[left, right)` where the line is not on the floor.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Gap {
+    /// First column.
+    pub left: u16,
+    /// One past the last column.
+    pub right: u16,
+    /// What it is.
+    pub kind: GapKind,
+    /// Mean line row over the gap's columns that have one (full frame).
+    pub row: Option<f32>,
+}
+
+/// Why the decision is what it is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
+pub enum Reason {
+    /// The corridor's line is on the floor.
+    #[default]
+    Clear,
+    /// The corridor is blocked and one side has more free floor.
+    Blocked,
+    /// The corridor and both sides are blocked.
+    BothSidesBlocked,
+    /// No laser line anywhere in the stripe.
+    NoLine,
+    /// A buffer overflowed; the frame cannot be trusted.
+    Overflow,
+    /// Hysteresis is holding the previous decision.
+    Holding,
+}
+
+impl Reason {
+    /// The word used in JSON output.
+    pub const fn as_str(&self) -> &'static str {
+        match self {
+            Reason::Clear => "clear",
+            Reason::Blocked => "blocked",
+            Reason::BothSidesBlocked => "both_sides_blocked",
+            Reason::NoLine => "no_line",
+            Reason::Overflow => "overflow",
+            Reason::Holding => "holding",
+        }
+    }
+}
+
+/// Most gaps reported per frame.
+pub const MAX_GAPS: usize = 16;
+
+/// The decision with everything that explains it.
+#[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Verdict {
+    /// Where to go.
+    pub decision: Decision,
+    /// Why.
+    pub reason: Reason,
+    /// Whether the corridor holds non-floor columns beyond the tolerance.
+    pub corridor_blocked: bool,
+    /// Fraction of all columns whose line is on the floor.
+    pub line_coverage: f32,
+    /// Non-floor stretches, left to right (at most [`MAX_GAPS`]; more are
+    /// merged into the last).
+    pub gaps: heapless::Vec<Gap, MAX_GAPS>,
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,0 +1,1 @@
+//! Benchmark support for laserline (frames, peers).
