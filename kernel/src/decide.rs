@@ -3,7 +3,10 @@
 //! [`thesis`] is the 2022 thesis's rule, kept as the baseline the product is
 //! measured against. The product's own rule is [`Steering`] (see its docs).
 
+use crate::config::Config;
+use crate::detector::FrameSummary;
 use crate::label::Blob;
+use crate::line::LineProfile;
 
 /// Where to go.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
@@ -78,14 +81,12 @@ pub fn thesis(blobs: &[Blob], width: u16) -> (Decision, ThesisWidths) {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum GapKind {
-    /// The line is nearer than the floor (higher in the image for a camera
-    /// above the laser): something stands in the way.
+    /// The line is displaced toward "nearer" than the floor: something
+    /// stands in the way.
     Obstacle,
-    /// The line is farther than the floor, or gone: a hole or a drop.
+    /// The line is displaced the other way (farther), or gone: a hole, a
+    /// drop, or a surface that returns no laser. Never driven into.
     Hole,
-    /// No line at all in these columns (could be a hole, a dark or
-    /// absorbing obstacle, or glare): never driven into.
-    Missing,
 }
 
 impl GapKind {
@@ -94,7 +95,6 @@ impl GapKind {
         match self {
             GapKind::Obstacle => "obstacle",
             GapKind::Hole => "hole",
-            GapKind::Missing => "missing",
         }
     }
 }
@@ -109,8 +109,11 @@ pub struct Gap {
     pub right: u16,
     /// What it is.
     pub kind: GapKind,
-    /// Mean line row over the gap's columns that have one (full frame).
+    /// Mean line row over the gap's columns that have a line (full frame);
+    /// `None` when the line vanished over the whole gap.
     pub row: Option<f32>,
+    /// Columns of the gap that have a line at all.
+    pub seen: u16,
 }
 
 /// Why the decision is what it is.
@@ -121,11 +124,11 @@ pub enum Reason {
     /// The corridor's line is on the floor.
     #[default]
     Clear,
-    /// The corridor is blocked and one side has more free floor.
+    /// The corridor is blocked and one side has clearly more free floor.
     Blocked,
-    /// The corridor and both sides are blocked.
+    /// The corridor is blocked and neither side is clearly freer.
     BothSidesBlocked,
-    /// No laser line anywhere in the stripe.
+    /// No usable laser line in the stripe.
     NoLine,
     /// A buffer overflowed; the frame cannot be trusted.
     Overflow,
@@ -150,6 +153,33 @@ impl Reason {
 /// Most gaps reported per frame.
 pub const MAX_GAPS: usize = 16;
 
+/// The floor line `row = a + b · x + c · x²` (full-frame rows and
+/// columns). A flat floor draws a straight line through a pinhole; the
+/// quadratic term absorbs lens distortion (a few rows of bow across a wide
+/// lens), and is bounded so that it cannot bend around an obstacle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct FloorLine {
+    /// Row at column 0.
+    pub a: f32,
+    /// Rows per column (tilt).
+    pub b: f32,
+    /// Bow (rows per column²).
+    pub c: f32,
+}
+
+impl FloorLine {
+    /// A straight line `row = a + b · x`.
+    pub const fn straight(a: f32, b: f32) -> FloorLine {
+        FloorLine { a, b, c: 0.0 }
+    }
+
+    /// The floor row at column `x`.
+    pub fn row(&self, x: f32) -> f32 {
+        self.a + (self.b + self.c * x) * x
+    }
+}
+
 /// The decision with everything that explains it.
 #[derive(Clone, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
@@ -162,9 +192,555 @@ pub struct Verdict {
     pub corridor_blocked: bool,
     /// Fraction of all columns whose line is on the floor.
     pub line_coverage: f32,
-    /// Non-floor stretches, left to right (at most [`MAX_GAPS`]; more are
-    /// merged into the last).
+    /// Fraction of the columns left / right of the corridor's centre whose
+    /// line is on the floor.
+    pub free_left: f32,
+    /// See `free_left`.
+    pub free_right: f32,
+    /// The floor line this frame was judged against, if one was found.
+    pub floor: Option<FloorLine>,
+    /// Non-floor stretches, left to right (at most [`MAX_GAPS`]; when there
+    /// are more, the last one reported reaches to the end of the last).
     pub gaps: heapless::Vec<Gap, MAX_GAPS>,
+}
+
+impl Verdict {
+    fn stop(reason: Reason) -> Verdict {
+        Verdict {
+            decision: Decision::Stop,
+            reason,
+            corridor_blocked: true,
+            line_coverage: 0.0,
+            free_left: 0.0,
+            free_right: 0.0,
+            floor: None,
+            gaps: heapless::Vec::new(),
+        }
+    }
+}
+
+/// Frames to wait before changing course (in sequences only).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Hysteresis {
+    /// Consecutive clear frames needed to return to `Forward`.
+    pub to_forward: u8,
+    /// Consecutive frames of the other turn needed to swap left ↔ right.
+    pub swap_turn: u8,
+}
+
+impl Default for Hysteresis {
+    fn default() -> Self {
+        Hysteresis {
+            to_forward: 3,
+            swap_turn: 3,
+        }
+    }
+}
+
+/// Tuning of the steering rule. The defaults are derived from the physics
+/// of a thin line on a floor, not from particular frames; see
+/// [`Steering`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct SteeringParams {
+    /// A column is floor when its line is within this many rows of the floor
+    /// line. `None`: 1 % of the frame height, at least 3 rows.
+    pub floor_tolerance: Option<f32>,
+    /// Non-floor stretches narrower than this fraction of the width are
+    /// ignored (a missed pixel, a speck of dust).
+    pub min_gap: f32,
+    /// The corridor is blocked when its non-floor columns exceed this
+    /// fraction of its width.
+    pub corridor_tolerance: f32,
+    /// A side is "clearly freer" when its free fraction exceeds the other's
+    /// by this much.
+    pub side_margin: f32,
+    /// Fewer usable line columns than this fraction of the width: no line.
+    pub min_line: f32,
+    /// Largest bow of the floor line (lens distortion), as a fraction of the
+    /// frame height, between the centre and the ends of the line.
+    pub max_bow: f32,
+    /// Whether an obstacle moves the line up the image (smaller row). True
+    /// for a camera mounted above the laser, the usual build.
+    pub nearer_is_up: bool,
+    /// A known floor line (from `calibrate stripe`), and how far (rows) this
+    /// frame's floor may be from it. Without one the floor is found in each
+    /// frame.
+    pub prior: Option<(FloorLine, f32)>,
+    /// Hysteresis for sequences; `None` for independent frames.
+    pub hysteresis: Option<Hysteresis>,
+}
+
+impl Default for SteeringParams {
+    fn default() -> Self {
+        SteeringParams {
+            floor_tolerance: None,
+            min_gap: 0.015,
+            corridor_tolerance: 0.05,
+            side_margin: 0.2,
+            min_line: 0.1,
+            max_bow: 0.03,
+            nearer_is_up: true,
+            prior: None,
+            hysteresis: None,
+        }
+    }
+}
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Class {
+    Floor,
+    Near,
+    Far,
+    Missing,
+}
+
+/// The product's steering rule.
+///
+/// 1. **Usable points.** A column's line point counts when a neighbour
+///    within two columns has a point within two rows: a real line is
+///    continuous, a noise speck is not.
+/// 2. **The floor line.** On a flat floor the laser draws a straight line
+///    (possibly tilted). It is found in every frame by a deterministic
+///    consensus fit over pairs of points; among lines that explain at least
+///    half as many columns as the best, the *farthest* wins, because
+///    obstacles only ever bring the line nearer. With a prior (calibration)
+///    the fit is restricted to lines near it.
+/// 3. **Columns** are floor (within the tolerance of the floor line),
+///    obstacle (nearer), hole (farther) or missing (hole: never driven into).
+/// 4. **Gaps** are stretches of non-floor columns wider than `min_gap`.
+/// 5. **The corridor** is blocked when its gap columns exceed the tolerance.
+///    Gaps outside the corridor never make it turn. When blocked, the robot
+///    turns to the side (left or right of the corridor's centre) with
+///    clearly more floor, else stops.
+/// 6. `Stop` when there is no usable line, on overflow, or on any fault.
+pub struct Steering<const W: usize> {
+    params: SteeringParams,
+    class: [Class; W],
+    rows: [f32; W],
+    held: Option<Decision>,
+    pending: Option<(Decision, u8)>,
+}
+
+impl<const W: usize> Steering<W> {
+    /// A steering rule with `params`.
+    pub fn new(params: SteeringParams) -> Self {
+        const { assert!(W > 0 && W <= u16::MAX as usize) };
+        Steering {
+            params,
+            class: [Class::Missing; W],
+            rows: [f32::NAN; W],
+            held: None,
+            pending: None,
+        }
+    }
+
+    /// The parameters in force.
+    pub fn params(&self) -> &SteeringParams {
+        &self.params
+    }
+
+    /// Forgets the hysteresis state (a new sequence).
+    pub fn reset(&mut self) {
+        self.held = None;
+        self.pending = None;
+    }
+
+    /// Judges one finished frame.
+    pub fn decide(
+        &mut self,
+        profile: &LineProfile<W>,
+        summary: &FrameSummary,
+        config: &Config,
+    ) -> Verdict {
+        let raw = self.judge(profile, summary, config);
+        self.hold(raw)
+    }
+
+    fn hold(&mut self, mut v: Verdict) -> Verdict {
+        let Some(h) = self.params.hysteresis else {
+            return v;
+        };
+        let held = match self.held {
+            None => v.decision,
+            Some(prev) => {
+                let want = v.decision;
+                let needed = match (prev, want) {
+                    _ if prev == want => 0,
+                    (_, Decision::Stop) => 0,
+                    (Decision::Forward, _) => 0,
+                    (Decision::Stop, _) => 0,
+                    (_, Decision::Forward) => h.to_forward,
+                    _ => h.swap_turn,
+                };
+                let count = match self.pending {
+                    Some((d, n)) if d == want => n.saturating_add(1),
+                    _ => 1,
+                };
+                if count >= needed {
+                    self.pending = None;
+                    want
+                } else {
+                    self.pending = Some((want, count));
+                    prev
+                }
+            }
+        };
+        if held != v.decision {
+            v.decision = held;
+            v.reason = Reason::Holding;
+        }
+        self.held = Some(held);
+        v
+    }
+
+    fn judge(&mut self, profile: &LineProfile<W>, summary: &FrameSummary, cfg: &Config) -> Verdict {
+        if summary.flags.overflow() {
+            return Verdict::stop(Reason::Overflow);
+        }
+        let width = profile.width().min(W as u16);
+        let w = width as usize;
+        if w == 0 {
+            return Verdict::stop(Reason::NoLine);
+        }
+        let p = self.params;
+        let tol = p
+            .floor_tolerance
+            .unwrap_or_else(|| (cfg.height as f32 * 0.01).max(3.0));
+        // 1. usable points
+        for x in 0..width {
+            let row = profile.at(x).and_then(|pt| {
+                let lo = x.saturating_sub(2);
+                let hi = (x + 2).min(width - 1);
+                (lo..=hi)
+                    .filter(|&n| n != x)
+                    .filter_map(|n| profile.at(n))
+                    .any(|q| libm::fabsf(q.row - pt.row) <= 2.0)
+                    .then_some(pt.row)
+            });
+            self.rows[x as usize] = row.unwrap_or(f32::NAN);
+        }
+        let rows = &self.rows[..w];
+        let usable = |x: u16| -> Option<f32> {
+            let r = rows[x as usize];
+            (!r.is_nan()).then_some(r)
+        };
+        let n_usable = rows.iter().filter(|r| !r.is_nan()).count();
+        if (n_usable as f32) < p.min_line * w as f32 || n_usable < 2 {
+            return Verdict::stop(Reason::NoLine);
+        }
+        // 2. the floor line
+        let max_sag = cfg.height as f32 * p.max_bow;
+        let Some(floor) = fit_floor(&p, width, tol, max_sag, n_usable, &usable) else {
+            return Verdict::stop(Reason::NoLine);
+        };
+        // 3. classify
+        let mut floor_cols = 0usize;
+        for x in 0..width {
+            let c = match usable(x) {
+                None => Class::Missing,
+                Some(r) => {
+                    let d = r - floor.row(x as f32);
+                    if libm::fabsf(d) <= tol {
+                        Class::Floor
+                    } else if (d < 0.0) == p.nearer_is_up {
+                        Class::Near
+                    } else {
+                        Class::Far
+                    }
+                }
+            };
+            if c == Class::Floor {
+                floor_cols += 1;
+            }
+            self.class[x as usize] = c;
+        }
+        // 4. gaps, ignoring specks narrower than min_gap
+        let min_gap = libm::ceilf(p.min_gap * w as f32).max(2.0) as u16;
+        let mut gaps: heapless::Vec<Gap, MAX_GAPS> = heapless::Vec::new();
+        let (mut blocked_cols, mut free_l, mut free_r) = (0u32, 0u32, 0u32);
+        let centre = (cfg.corridor.start + cfg.corridor.end) / 2;
+        let mut x = 0u16;
+        while x < width {
+            if self.class[x as usize] == Class::Floor {
+                if x < centre {
+                    free_l += 1;
+                } else {
+                    free_r += 1;
+                }
+                x += 1;
+                continue;
+            }
+            let start = x;
+            let (mut near, mut seen, mut sum_row) = (0u16, 0u16, 0.0f32);
+            while x < width && self.class[x as usize] != Class::Floor {
+                match self.class[x as usize] {
+                    Class::Near => near += 1,
+                    Class::Missing => {}
+                    _ => {}
+                }
+                if let Some(r) = usable(x) {
+                    seen += 1;
+                    sum_row += r;
+                }
+                x += 1;
+            }
+            if x - start < min_gap {
+                // A speck: count it as floor on its side.
+                for c in start..x {
+                    if c < centre {
+                        free_l += 1;
+                    } else {
+                        free_r += 1;
+                    }
+                }
+                continue;
+            }
+            let overlap = x
+                .min(cfg.corridor.end)
+                .saturating_sub(start.max(cfg.corridor.start));
+            blocked_cols += overlap as u32;
+            // Nearer points anywhere in the gap mean something stands there.
+            let kind = if near * 4 >= seen.max(1) && near > 0 {
+                GapKind::Obstacle
+            } else {
+                GapKind::Hole
+            };
+            let gap = Gap {
+                left: start,
+                right: x,
+                kind,
+                row: (seen > 0).then(|| sum_row / seen as f32),
+                seen,
+            };
+            if let Err(g) = gaps.push(gap) {
+                if let Some(last) = gaps.last_mut() {
+                    last.right = g.right;
+                }
+            }
+        }
+        let corridor_w = cfg.corridor.len().max(1) as f32;
+        let corridor_blocked = blocked_cols as f32 > p.corridor_tolerance * corridor_w;
+        let left_w = centre.max(1) as f32;
+        let right_w = (width.saturating_sub(centre)).max(1) as f32;
+        let (fl, fr) = (free_l as f32 / left_w, free_r as f32 / right_w);
+        let (decision, reason) = if !corridor_blocked {
+            (Decision::Forward, Reason::Clear)
+        } else if fl > fr + p.side_margin {
+            (Decision::Left, Reason::Blocked)
+        } else if fr > fl + p.side_margin {
+            (Decision::Right, Reason::Blocked)
+        } else {
+            (Decision::Stop, Reason::BothSidesBlocked)
+        };
+        Verdict {
+            decision,
+            reason,
+            corridor_blocked,
+            line_coverage: floor_cols as f32 / w as f32,
+            free_left: fl,
+            free_right: fr,
+            floor: Some(floor),
+            gaps,
+        }
+    }
+}
+
+/// Consensus fit of the floor line over the usable points.
+fn fit_floor(
+    p: &SteeringParams,
+    width: u16,
+    tol: f32,
+    max_sag: f32,
+    n_usable: usize,
+    usable: &dyn Fn(u16) -> Option<f32>,
+) -> Option<FloorLine> {
+    // Candidate lines through pairs of usable points a fixed fraction of
+    // the width apart, at evenly spread positions: deterministic.
+    const CANDIDATES: u16 = 48;
+    let step = (width / CANDIDATES).max(1);
+    let span = (width / 3).max(1);
+    let count = |line: &FloorLine| -> (usize, f32) {
+        let mut n = 0usize;
+        let mut sum = 0.0f32;
+        for x in 0..width {
+            if let Some(r) = usable(x) {
+                if libm::fabsf(r - line.row(x as f32)) <= tol {
+                    n += 1;
+                    sum += r;
+                }
+            }
+        }
+        (n, if n > 0 { sum / n as f32 } else { 0.0 })
+    };
+    let near_prior = |line: &FloorLine| -> bool {
+        match p.prior {
+            None => true,
+            Some((pl, band)) => {
+                let w = width as f32 - 1.0;
+                libm::fabsf(line.row(0.0) - pl.row(0.0)) <= band
+                    && libm::fabsf(line.row(w) - pl.row(w)) <= band
+            }
+        }
+    };
+    // (inliers, mean row, line) of the best and of the farthest good one.
+    let mut cands: heapless::Vec<(usize, f32, FloorLine), { CANDIDATES as usize * 2 }> =
+        heapless::Vec::new();
+    let mut best = 0usize;
+    let mut x0 = 0u16;
+    while x0 < width {
+        for dir in [1i32, -1] {
+            let x1 = x0 as i32 + dir * span as i32;
+            if x1 < 0 || x1 >= width as i32 {
+                continue;
+            }
+            let x1 = x1 as u16;
+            // nearest usable points at or after x0 / x1
+            let find =
+                |from: u16| (from..width.min(from + step)).find_map(|x| usable(x).map(|r| (x, r)));
+            let (Some((xa, ra)), Some((xb, rb))) = (find(x0), find(x1)) else {
+                continue;
+            };
+            if xa == xb {
+                continue;
+            }
+            let b = (rb - ra) / (xb as f32 - xa as f32);
+            if libm::fabsf(b) > 0.35 {
+                continue; // steeper than any floor line a level camera sees
+            }
+            let line = FloorLine::straight(ra - b * xa as f32, b);
+            if !near_prior(&line) {
+                continue;
+            }
+            let (n, mean) = count(&line);
+            best = best.max(n);
+            let _ = cands.push((n, mean, line));
+        }
+        x0 += step;
+    }
+    if let Some((pl, _)) = p.prior {
+        let (n, mean) = count(&pl);
+        best = best.max(n);
+        let _ = cands.push((n, mean, pl));
+    }
+    let min_floor = ((p.min_line * width as f32) as usize).max(2).min(n_usable);
+    let good = (best / 2).max(min_floor);
+    // "Farther" compares the lines' rows at the middle column.
+    let mid = width as f32 / 2.0;
+    let farther = |a: &FloorLine, b: &FloorLine| {
+        let d = a.row(mid) - b.row(mid);
+        if p.nearer_is_up {
+            d > tol
+        } else {
+            d < -tol
+        }
+    };
+    let mut pick: Option<(usize, f32, FloorLine)> = None;
+    for &(n, mean, line) in cands.iter() {
+        if n < good {
+            continue;
+        }
+        pick = match pick {
+            None => Some((n, mean, line)),
+            Some((pn, pm, pl)) => {
+                // Clearly farther wins; at the same depth, more support wins.
+                let same_depth = libm::fabsf(line.row(mid) - pl.row(mid)) <= tol;
+                if farther(&line, &pl) || (same_depth && n > pn) {
+                    Some((n, mean, line))
+                } else {
+                    Some((pn, pm, pl))
+                }
+            }
+        };
+    }
+    let (_, _, line) = pick?;
+    // Straight consensus, then a bounded bow for lens distortion: first on
+    // a wider band (the bow moves the ends), then on the tolerance.
+    let once = refine(line, width, 2.0 * tol, max_sag, usable);
+    Some(refine(once, width, tol, max_sag, usable))
+}
+
+/// Least squares on the inliers of `line` (within `tol` rows), fitting a
+/// quadratic whose bow is at most `max_sag` rows across the width; falls
+/// back to a straight line when the bow would exceed it.
+fn refine(
+    line: FloorLine,
+    width: u16,
+    tol: f32,
+    max_sag: f32,
+    usable: &dyn Fn(u16) -> Option<f32>,
+) -> FloorLine {
+    // Work in u = (x - h) / h, u in [-1, 1], for conditioning.
+    let h = (width as f64 - 1.0).max(1.0) / 2.0;
+    let mut m = [[0.0f64; 3]; 3];
+    let mut v = [0.0f64; 3];
+    let mut n = 0usize;
+    for x in 0..width {
+        let Some(r) = usable(x) else { continue };
+        if libm::fabsf(r - line.row(x as f32)) > tol {
+            continue;
+        }
+        let u = (x as f64 - h) / h;
+        let basis = [1.0, u, u * u];
+        for i in 0..3 {
+            for j in 0..3 {
+                m[i][j] += basis[i] * basis[j];
+            }
+            v[i] += basis[i] * r as f64;
+        }
+        n += 1;
+    }
+    if n < 3 {
+        return line;
+    }
+    let quad = solve3(m, v).filter(|q| libm::fabs(q[2]) <= max_sag as f64);
+    let [p0, p1, p2] = match quad {
+        Some(q) => q,
+        None => {
+            // straight: 2x2 system on [1, u]
+            let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+            if libm::fabs(det) < 1e-12 {
+                return line;
+            }
+            [
+                (v[0] * m[1][1] - v[1] * m[0][1]) / det,
+                (m[0][0] * v[1] - m[1][0] * v[0]) / det,
+                0.0,
+            ]
+        }
+    };
+    // row = p0 + p1·u + p2·u², u = (x − h)/h  →  a + b·x + c·x²
+    let c = p2 / (h * h);
+    let b = p1 / h - 2.0 * p2 / h;
+    let a = p0 - p1 + p2;
+    FloorLine {
+        a: a as f32,
+        b: b as f32,
+        c: c as f32,
+    }
+}
+
+/// Solves a 3×3 system by Cramer's rule; `None` when singular.
+fn solve3(m: [[f64; 3]; 3], v: [f64; 3]) -> Option<[f64; 3]> {
+    let det = |a: [[f64; 3]; 3]| {
+        a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1])
+            - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
+            + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0])
+    };
+    let d = det(m);
+    if libm::fabs(d) < 1e-9 {
+        return None;
+    }
+    let mut out = [0.0; 3];
+    for (k, o) in out.iter_mut().enumerate() {
+        let mut mk = m;
+        for (row, &vv) in mk.iter_mut().zip(&v) {
+            row[k] = vv;
+        }
+        *o = det(mk) / d;
+    }
+    Some(out)
 }
 
 #[cfg(test)]
@@ -195,5 +771,135 @@ mod tests {
         );
         assert_eq!(thesis(&[blob(0, 19), blob(60, 99)], 100).0, Decision::Right);
         assert_eq!(thesis(&[blob(0, 75)], 100).0, Decision::Forward);
+    }
+
+    use crate::config::{Span, Threshold};
+    use crate::detector::Detector;
+    use crate::pixel::PixelFormat;
+
+    const W: usize = 200;
+    const H: usize = 60;
+
+    /// A grey frame with a laser line: `row(x)` gives the line row of
+    /// column x, or `None` for no laser there.
+    fn frame(row: impl Fn(usize) -> Option<usize>) -> std::vec::Vec<u8> {
+        let mut f = std::vec![20u8; W * H];
+        for x in 0..W {
+            if let Some(r) = row(x) {
+                for dy in 0..3 {
+                    f[(r + dy) * W + x] = 200;
+                }
+            }
+        }
+        f
+    }
+
+    fn verdict_of(f: &[u8], steering: &mut Steering<W>) -> Verdict {
+        let mut c = Config::new(W as u16, H as u16, PixelFormat::Gray8);
+        c.stripe = Span::new(0, H as u16);
+        c.corridor = Span::new(60, 140);
+        c.threshold = Threshold::Fixed(100);
+        let mut d: Detector<W, 100, 200, 64> = Detector::new(c).unwrap();
+        let s = d.process_frame(f, W, false).unwrap();
+        steering.decide(d.profile(), &s, &c)
+    }
+
+    fn decide_frame(f: &[u8]) -> Verdict {
+        verdict_of(f, &mut Steering::new(SteeringParams::default()))
+    }
+
+    extern crate std;
+
+    #[test]
+    fn clear_floor_is_forward_even_tilted() {
+        let v = decide_frame(&frame(|x| Some(30 + x / 20)));
+        assert_eq!((v.decision, v.reason), (Decision::Forward, Reason::Clear));
+        assert!(v.line_coverage > 0.95);
+        assert!(v.gaps.is_empty());
+    }
+
+    #[test]
+    fn obstacle_in_corridor_turns_to_the_freer_side() {
+        // Displaced up (nearer) over 70..130, and missing over 150..200.
+        let v = decide_frame(&frame(|x| match x {
+            70..130 => Some(15),
+            150.. => None,
+            _ => Some(35),
+        }));
+        assert_eq!(v.decision, Decision::Left, "{v:?}");
+        assert!(v.corridor_blocked);
+        let g = v.gaps[0];
+        assert_eq!((g.left, g.right, g.kind), (70, 130, GapKind::Obstacle));
+        assert_eq!(v.gaps[1].kind, GapKind::Hole);
+        assert_eq!(v.gaps[1].row, None);
+    }
+
+    #[test]
+    fn a_shifted_segment_does_not_cover_the_width() {
+        // The thesis counts the displaced segment as line: forward. We don't.
+        let v = decide_frame(&frame(|x| {
+            if (80..120).contains(&x) {
+                Some(10)
+            } else {
+                Some(40)
+            }
+        }));
+        assert_ne!(v.decision, Decision::Forward);
+        assert_eq!(v.reason, Reason::BothSidesBlocked);
+    }
+
+    #[test]
+    fn obstacles_outside_the_corridor_never_turn() {
+        let v = decide_frame(&frame(|x| if x < 40 { Some(10) } else { Some(40) }));
+        assert_eq!(v.decision, Decision::Forward);
+        assert_eq!(v.gaps.len(), 1);
+    }
+
+    #[test]
+    fn no_line_is_stop() {
+        let v = decide_frame(&frame(|_| None));
+        assert_eq!((v.decision, v.reason), (Decision::Stop, Reason::NoLine));
+    }
+
+    #[test]
+    fn a_hole_moves_the_line_down_and_blocks() {
+        let v = decide_frame(&frame(|x| {
+            if (90..110).contains(&x) {
+                Some(52)
+            } else {
+                Some(30)
+            }
+        }));
+        assert_ne!(v.decision, Decision::Forward);
+        assert_eq!(v.gaps[0].kind, GapKind::Hole);
+    }
+
+    #[test]
+    fn hysteresis_returns_to_forward_only_after_clear_frames() {
+        let mut p = SteeringParams::default();
+        p.hysteresis = Some(Hysteresis {
+            to_forward: 3,
+            swap_turn: 2,
+        });
+        let mut st: Steering<W> = Steering::new(p);
+        let clear = frame(|_| Some(35));
+        let left = frame(|x| if x >= 90 { None } else { Some(35) });
+        assert_eq!(verdict_of(&clear, &mut st).decision, Decision::Forward);
+        assert_eq!(verdict_of(&left, &mut st).decision, Decision::Left); // at once
+        assert_eq!(verdict_of(&clear, &mut st).reason, Reason::Holding);
+        assert_eq!(verdict_of(&clear, &mut st).decision, Decision::Left);
+        assert_eq!(verdict_of(&clear, &mut st).decision, Decision::Forward);
+        let none = frame(|_| None);
+        assert_eq!(verdict_of(&none, &mut st).decision, Decision::Stop); // at once
+    }
+
+    #[test]
+    fn lens_bow_is_still_floor() {
+        // 6 rows of bow across the width, as a real wide lens shows.
+        let v = decide_frame(&frame(|x| {
+            let u = (x as f32 - 100.0) / 100.0;
+            Some((36.0 - 6.0 * u * u) as usize)
+        }));
+        assert_eq!(v.decision, Decision::Forward, "{v:?}");
     }
 }

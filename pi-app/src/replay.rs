@@ -2,10 +2,10 @@
 
 use crate::frames;
 use crate::options::DetectArgs;
-use crate::report::{BlobJson, FrameLine};
+use crate::report::{BlobJson, FrameLine, GapJson};
 use anyhow::Result;
 use clap::Args;
-use laserline_kernel::decide::{self, Decision};
+use laserline_kernel::decide::{Steering, SteeringParams};
 use laserline_kernel::Detector;
 use std::io::Write;
 use std::path::PathBuf;
@@ -15,6 +15,8 @@ use std::time::Instant;
 /// The detector the app uses: up to 4096 columns, every capacity at its
 /// worst case so that only a pathological frame can overflow.
 pub type AppDetector = Detector<4096, 2048, 4096, 1024>;
+/// The steering rule for the app's detector width.
+pub type AppSteering = Steering<4096>;
 
 #[derive(Args, Debug)]
 pub struct ReplayArgs {
@@ -31,13 +33,14 @@ pub fn run(a: ReplayArgs) -> Result<ExitCode> {
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
     let mut failed = 0usize;
-    let mut det: Option<(Box<AppDetector>, (u32, u32, laserline_kernel::PixelFormat))> = None;
+    let mut det: Slot = None;
+    let mut steering = Box::new(AppSteering::new(SteeringParams::default()));
     for path in &files {
         let name = path
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_else(|| path.display().to_string());
-        match process(&a, path, &name, &mut det) {
+        match process(&a, path, &name, &mut det, &mut steering) {
             Ok(line) => {
                 serde_json::to_writer(&mut out, &line)?;
                 out.write_all(b"\n")?;
@@ -63,6 +66,7 @@ fn process(
     path: &std::path::Path,
     name: &str,
     det: &mut Slot,
+    steering: &mut AppSteering,
 ) -> Result<FrameLine> {
     let frame = frames::load(path)?;
     let key = (frame.width, frame.height, frame.format);
@@ -83,21 +87,31 @@ fn process(
         .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     let kernel_us = t0.elapsed().as_secs_f64() * 1e6;
     let cfg = *d.config();
-    let (thesis, _) = decide::thesis(d.blobs(), cfg.width);
-    let decision = if summary.flags.overflow() {
-        Decision::Stop
-    } else {
-        thesis
-    };
+    let verdict = steering.decide(d.profile(), &summary, &cfg);
+    let decision = verdict.decision;
     Ok(FrameLine {
         frame: name.to_string(),
         decision: decision.as_str(),
-        corridor_blocked: decision != Decision::Forward,
+        reason: verdict.reason.as_str(),
+        corridor_blocked: verdict.corridor_blocked,
         stripe: [cfg.stripe.start, cfg.stripe.end],
         corridor: [cfg.corridor.start, cfg.corridor.end],
         threshold: summary.threshold,
-        line_coverage: summary.line_columns as f32 / cfg.width as f32,
-        gaps: Vec::new(),
+        line_coverage: verdict.line_coverage,
+        floor_row: verdict
+            .floor
+            .map(|f| [f.row(0.0), f.row(cfg.width as f32 - 1.0)]),
+        gaps: verdict
+            .gaps
+            .iter()
+            .map(|g| GapJson {
+                left: g.left,
+                right: g.right,
+                kind: g.kind.as_str(),
+                row: g.row,
+                distance_mm: None,
+            })
+            .collect(),
         blobs: a
             .detect
             .blobs

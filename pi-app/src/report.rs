@@ -33,6 +33,7 @@ pub struct GapJson {
     pub left: u16,
     pub right: u16,
     pub kind: &'static str,
+    pub row: Option<f32>,
     pub distance_mm: Option<f32>,
 }
 
@@ -40,11 +41,13 @@ pub struct GapJson {
 pub struct FrameLine {
     pub frame: String,
     pub decision: &'static str,
+    pub reason: &'static str,
     pub corridor_blocked: bool,
     pub stripe: [u16; 2],
     pub corridor: [u16; 2],
     pub threshold: u8,
     pub line_coverage: f32,
+    pub floor_row: Option<[f32; 2]>,
     pub gaps: Vec<GapJson>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub blobs: Option<Vec<BlobJson>>,

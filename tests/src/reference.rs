@@ -6,12 +6,19 @@ use std::collections::VecDeque;
 /// One component with OpenCV's statistics.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RefBlob {
+    /// Pixel count.
     pub area: u32,
+    /// Leftmost column.
     pub left: u32,
+    /// Top row (with the row offset).
     pub top: u32,
+    /// Bounding-box width.
     pub width: u32,
+    /// Bounding-box height.
     pub height: u32,
+    /// Centroid column.
     pub cx: f64,
+    /// Centroid row.
     pub cy: f64,
 }
 
