@@ -876,11 +876,13 @@ mod tests {
 
     #[test]
     fn hysteresis_returns_to_forward_only_after_clear_frames() {
-        let mut p = SteeringParams::default();
-        p.hysteresis = Some(Hysteresis {
-            to_forward: 3,
-            swap_turn: 2,
-        });
+        let p = SteeringParams {
+            hysteresis: Some(Hysteresis {
+                to_forward: 3,
+                swap_turn: 2,
+            }),
+            ..Default::default()
+        };
         let mut st: Steering<W> = Steering::new(p);
         let clear = frame(|_| Some(35));
         let left = frame(|x| if x >= 90 { None } else { Some(35) });
