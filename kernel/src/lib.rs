@@ -58,6 +58,7 @@
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
+pub mod band;
 pub mod config;
 pub mod decide;
 pub mod detector;

@@ -8,7 +8,8 @@ use laserline_kernel::{Channel, Config, Connectivity, PixelFormat, Span, Thresho
 /// The detector options of `../shared/DESIGN.md` §4.
 #[derive(Args, Debug, Clone)]
 pub struct DetectArgs {
-    /// Stripe rows as fractions of the height, `A:B` (e.g. `0.70:0.90`).
+    /// Stripe rows as fractions of the height, `A:B` (e.g. `0.70:0.90`), or
+    /// `auto` to find the laser's band from the frames themselves.
     #[arg(long, default_value = "0.70:0.90")]
     pub stripe: String,
     /// Corridor columns as fractions of the width, `A:B`.
@@ -29,6 +30,10 @@ pub struct DetectArgs {
     /// Pixel connectivity, 4 or 8.
     #[arg(long, default_value_t = 8)]
     pub connectivity: u8,
+    /// Decision rule: `steering` (the product) or `thesis` (the 2022
+    /// baseline: width of line left and right of the centre).
+    #[arg(long, default_value = "steering", value_parser = ["steering", "thesis"])]
+    pub rule: String,
     /// Include the blob list in each JSON line.
     #[arg(long)]
     pub blobs: bool,
@@ -76,7 +81,9 @@ pub fn parse_threshold(s: &str) -> Result<Threshold> {
 impl DetectArgs {
     /// Checks the options that do not depend on the frame size.
     pub fn validate(&self) -> Result<()> {
-        parse_fractions("stripe", &self.stripe)?;
+        if !self.stripe_is_auto() {
+            parse_fractions("stripe", &self.stripe)?;
+        }
         parse_fractions("corridor", &self.corridor)?;
         parse_channel(&self.channel)?;
         parse_threshold(&self.threshold)?;
@@ -92,13 +99,31 @@ impl DetectArgs {
         Ok(())
     }
 
-    /// The kernel configuration for frames of this size and format.
-    pub fn config(&self, width: u32, height: u32, format: PixelFormat) -> Result<Config> {
+    /// Whether `--stripe auto` was asked for.
+    pub fn stripe_is_auto(&self) -> bool {
+        self.stripe == "auto"
+    }
+
+    /// The kernel configuration for frames of this size and format. With
+    /// `--stripe auto` the caller passes the band it found as `stripe`.
+    pub fn config(
+        &self,
+        width: u32,
+        height: u32,
+        format: PixelFormat,
+        stripe: Option<Span>,
+    ) -> Result<Config> {
         self.validate()?;
         let (w, h) = (to_u16("width", width)?, to_u16("height", height)?);
         let mut c = Config::new(w, h, format);
-        let (a, b) = parse_fractions("stripe", &self.stripe)?;
-        c.stripe = Span::from_fractions(a, b, h).context("--stripe: empty for this frame")?;
+        c.stripe = match stripe {
+            Some(s) => s,
+            None if self.stripe_is_auto() => Span::new(0, h),
+            None => {
+                let (a, b) = parse_fractions("stripe", &self.stripe)?;
+                Span::from_fractions(a, b, h).context("--stripe: empty for this frame")?
+            }
+        };
         let (a, b) = parse_fractions("corridor", &self.corridor)?;
         c.corridor = Span::from_fractions(a, b, w).context("--corridor: empty for this frame")?;
         c.channel = parse_channel(&self.channel)?;

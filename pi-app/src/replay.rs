@@ -5,8 +5,9 @@ use crate::options::DetectArgs;
 use crate::report::{BlobJson, FrameLine, GapJson};
 use anyhow::Result;
 use clap::Args;
+use laserline_kernel::band::BandFinder;
 use laserline_kernel::decide::{Steering, SteeringParams};
-use laserline_kernel::Detector;
+use laserline_kernel::{Detector, Span};
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -30,6 +31,11 @@ pub struct ReplayArgs {
 pub fn run(a: ReplayArgs) -> Result<ExitCode> {
     a.detect.validate()?;
     let files = frames::expand(&a.paths)?;
+    let band = if a.detect.stripe_is_auto() {
+        auto_band(&a.detect, &files)
+    } else {
+        None
+    };
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
     let mut failed = 0usize;
@@ -40,7 +46,7 @@ pub fn run(a: ReplayArgs) -> Result<ExitCode> {
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_else(|| path.display().to_string());
-        match process(&a, path, &name, &mut det, &mut steering) {
+        match process(&a, path, &name, &mut det, &mut steering, band) {
             Ok(line) => {
                 serde_json::to_writer(&mut out, &line)?;
                 out.write_all(b"\n")?;
@@ -67,13 +73,20 @@ fn process(
     name: &str,
     det: &mut Slot,
     steering: &mut AppSteering,
+    band: Option<((u32, u32), Span)>,
 ) -> Result<FrameLine> {
     let frame = frames::load(path)?;
     let key = (frame.width, frame.height, frame.format);
     if det.as_ref().map(|d| d.1) != Some(key) {
         let cfg = a
             .detect
-            .config(frame.width, frame.height, frame.format)
+            .config(
+                frame.width,
+                frame.height,
+                frame.format,
+                band.filter(|b| b.0 == (frame.width, frame.height))
+                    .map(|b| b.1),
+            )
             .map_err(|e| anyhow::anyhow!("{}: {e:#}", path.display()))?;
         let d = AppDetector::new(cfg).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
         *det = Some((Box::new(d), key));
@@ -88,7 +101,14 @@ fn process(
     let kernel_us = t0.elapsed().as_secs_f64() * 1e6;
     let cfg = *d.config();
     let verdict = steering.decide(d.profile(), &summary, &cfg);
-    let decision = verdict.decision;
+    let decision = if a.detect.rule == "thesis" {
+        match summary.flags.overflow() {
+            true => laserline_kernel::Decision::Stop,
+            false => laserline_kernel::decide::thesis(d.blobs(), cfg.width).0,
+        }
+    } else {
+        verdict.decision
+    };
     Ok(FrameLine {
         frame: name.to_string(),
         decision: decision.as_str(),
@@ -121,4 +141,53 @@ fn process(
         overflow: summary.flags.overflow(),
         kernel_us,
     })
+}
+
+/// Frames looked at to find the band for `--stripe auto`.
+const BAND_FRAMES: usize = 30;
+/// Rows added above and below the band the line was seen in, as a fraction
+/// of the height: room for the line to jump onto obstacles and into holes.
+const BAND_MARGIN: f32 = 0.06;
+
+/// Finds the laser's band from the first frames (of the first frame's size).
+/// On failure it says why on stderr and the whole height is used.
+fn auto_band(args: &DetectArgs, files: &[PathBuf]) -> Option<((u32, u32), Span)> {
+    let channel = crate::options::parse_channel(&args.channel).ok()?;
+    let mut finder: Option<(Box<BandFinder<4096, 4096>>, (u32, u32))> = None;
+    for path in files.iter().take(BAND_FRAMES) {
+        let Ok(frame) = frames::load(path) else {
+            continue; // reported when the frame itself is processed
+        };
+        let size = (frame.width, frame.height);
+        if finder.is_none() {
+            match BandFinder::new(
+                frame.width as u16,
+                frame.height as u16,
+                frame.format,
+                channel,
+            ) {
+                Ok(f) => finder = Some((Box::new(f), size)),
+                Err(e) => {
+                    eprintln!("laserline: --stripe auto: {}: {e}", path.display());
+                    return None;
+                }
+            }
+        }
+        if let Some((f, s)) = finder.as_mut() {
+            if *s == size {
+                let _ = f.add_frame(&frame.data, frame.stride());
+            }
+        }
+    }
+    let (f, size) = finder?;
+    match f.band(BAND_MARGIN) {
+        Ok(b) => Some((size, b)),
+        Err(e) => {
+            eprintln!(
+                "laserline: --stripe auto: {e} in the first {} frames; using the whole height",
+                f.frames()
+            );
+            None
+        }
+    }
 }

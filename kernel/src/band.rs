@@ -1,0 +1,223 @@
+//! Finding the laser's row band from the frames themselves (`--stripe auto`).
+//!
+//! The stripe should hold every row the line can take: the floor line and
+//! the nearer rows it jumps to on obstacles. [`BandFinder`] looks at whole
+//! frames (a one-off cost at start-up, not the per-frame path): for every
+//! second column it finds the row of the strongest score, and keeps it only
+//! when it is a *thin* bright peak — brighter by a margin than the pixels a
+//! few rows above and below, and when the neighbouring sampled column peaks
+//! within three rows of it. A red box in ambient light is red over many rows
+//! and fails the first test; a noise spike fails the second. The rows of the kept peaks
+//! from all frames seen form a histogram; the band is its 2nd..98th
+//! percentile, widened by a margin for obstacles and holes.
+
+use crate::config::Span;
+use crate::pixel::{self, Channel, PixelError, PixelFormat};
+
+/// Rows above and below a peak that must be clearly darker.
+const THIN: usize = 6;
+/// How much darker (score units) they must be.
+const MARGIN: u8 = 24;
+
+/// Accumulates peak rows over frames of at most `W` columns and `H` rows.
+pub struct BandFinder<const W: usize, const H: usize> {
+    format: PixelFormat,
+    channel: Channel,
+    width: u16,
+    height: u16,
+    rows: [u32; H],
+    peak: [u8; W],
+    peak_row: [u16; W],
+    scores: [u8; W],
+    columns: u32,
+    frames: u32,
+}
+
+/// Why no band could be found.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
+pub enum BandError {
+    /// The frame size is zero or beyond the finder's capacity.
+    Size,
+    /// A frame was shorter than its size needs.
+    Pixel(PixelError),
+    /// Too few columns showed a thin laser peak.
+    NoLine,
+}
+
+impl core::fmt::Display for BandError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            BandError::Size => f.write_str("frame size beyond the band finder's capacity"),
+            BandError::Pixel(e) => write!(f, "{e}"),
+            BandError::NoLine => f.write_str("no thin laser line found in the frames"),
+        }
+    }
+}
+
+impl core::error::Error for BandError {}
+
+impl<const W: usize, const H: usize> BandFinder<W, H> {
+    /// A finder for `width × height` frames.
+    pub fn new(
+        width: u16,
+        height: u16,
+        format: PixelFormat,
+        channel: Channel,
+    ) -> Result<Self, BandError> {
+        if width == 0 || height == 0 || width as usize > W || height as usize > H {
+            return Err(BandError::Size);
+        }
+        if !format.supports(channel) {
+            return Err(BandError::Pixel(PixelError::Unsupported));
+        }
+        Ok(BandFinder {
+            format,
+            channel,
+            width,
+            height,
+            rows: [0; H],
+            peak: [0; W],
+            peak_row: [0; W],
+            scores: [0; W],
+            columns: 0,
+            frames: 0,
+        })
+    }
+
+    /// Adds one whole frame, `stride` bytes per row.
+    pub fn add_frame(&mut self, frame: &[u8], stride: usize) -> Result<(), BandError> {
+        let (w, h) = (self.width as usize, self.height as usize);
+        let row_bytes = self.format.row_bytes(w);
+        if stride < row_bytes || frame.len() < stride * (h - 1) + row_bytes {
+            return Err(BandError::Pixel(PixelError::ShortRow {
+                needed: stride * (h - 1) + row_bytes,
+                got: frame.len(),
+            }));
+        }
+        self.peak[..w].fill(0);
+        self.peak_row[..w].fill(0);
+        for y in 0..h {
+            let row = &frame[y * stride..];
+            pixel::score_row(self.format, self.channel, row, &mut self.scores[..w])
+                .map_err(BandError::Pixel)?;
+            for x in (0..w).step_by(2) {
+                if self.scores[x] > self.peak[x] {
+                    self.peak[x] = self.scores[x];
+                    self.peak_row[x] = y as u16;
+                }
+            }
+        }
+        // Thin-peak test: score the pixels THIN rows above and below.
+        for x in (0..w).step_by(2) {
+            let (p, r) = (self.peak[x], self.peak_row[x] as usize);
+            let mut side = 0u8;
+            for yy in [r.checked_sub(THIN), Some(r + THIN).filter(|&v| v < h)]
+                .into_iter()
+                .flatten()
+            {
+                let px = &frame[yy * stride..];
+                let mut one = [0u8; 2];
+                // Score the pixel pair containing x (YUYV pairs share chroma).
+                let x0 = x & !1;
+                let n = (w - x0).min(2);
+                let off = self.format.row_bytes(x0);
+                pixel::score_row(self.format, self.channel, &px[off..], &mut one[..n])
+                    .map_err(BandError::Pixel)?;
+                side = side.max(one[x - x0]);
+            }
+            // `scores` is free now: reuse it as the per-column "thin" flag.
+            self.scores[x] = (p >= side.saturating_add(MARGIN) && p > MARGIN) as u8;
+        }
+        // Continuity: a line's neighbour column peaks within 3 rows; a noise
+        // spike's does not.
+        for x in (0..w).step_by(2) {
+            if self.scores[x] == 0 {
+                continue;
+            }
+            let r = self.peak_row[x];
+            let near = |n: usize| self.scores[n] == 1 && self.peak_row[n].abs_diff(r) <= 3;
+            let left = x >= 2 && near(x - 2);
+            let right = x + 2 < w && near(x + 2);
+            if left || right {
+                self.rows[r as usize] += 1;
+                self.columns += 1;
+            }
+        }
+        self.frames += 1;
+        Ok(())
+    }
+
+    /// Frames added so far.
+    pub fn frames(&self) -> u32 {
+        self.frames
+    }
+
+    /// The band: 2nd..98th percentile of the peak rows, widened by
+    /// `margin` (fraction of the height) on both sides.
+    pub fn band(&self, margin: f32) -> Result<Span, BandError> {
+        let sampled = (self.width as u32).div_ceil(2) * self.frames.max(1);
+        if self.columns * 5 < sampled {
+            return Err(BandError::NoLine);
+        }
+        let h = self.height as usize;
+        let q = |f: f32| -> usize {
+            let want = libm::ceilf(f * self.columns as f32).max(1.0) as u32;
+            let mut acc = 0u32;
+            for (i, &n) in self.rows[..h].iter().enumerate() {
+                acc += n;
+                if acc >= want {
+                    return i;
+                }
+            }
+            h - 1
+        };
+        let (lo, hi) = (q(0.02), q(0.98));
+        let m = libm::ceilf(margin.max(0.0) * self.height as f32) as usize;
+        let top = lo.saturating_sub(m);
+        let bottom = (hi + 1 + m).min(h);
+        Ok(Span::new(top as u16, bottom as u16))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    extern crate std;
+
+    #[test]
+    fn finds_a_thin_line_and_ignores_a_red_box() {
+        const W: usize = 64;
+        const H: usize = 48;
+        let mut f = std::vec![10u8; W * H * 3];
+        let mut set = |x: usize, y: usize, rgb: [u8; 3]| {
+            f[(y * W + x) * 3..(y * W + x) * 3 + 3].copy_from_slice(&rgb);
+        };
+        for x in 0..W {
+            set(x, 30 + x / 32, [220, 40, 40]); // the laser, two rows of tilt
+        }
+        for y in 2..20 {
+            for x in 0..20 {
+                set(x, y, [250, 30, 30]); // a red box: red over many rows
+            }
+        }
+        let mut b: BandFinder<W, H> =
+            BandFinder::new(W as u16, H as u16, PixelFormat::Rgb24, Channel::Redness).unwrap();
+        b.add_frame(&f, W * 3).unwrap();
+        let band = b.band(0.0).unwrap();
+        assert_eq!(band, Span::new(30, 32), "{band:?}");
+        assert_eq!(b.band(0.1).unwrap(), Span::new(25, 37));
+    }
+
+    #[test]
+    fn no_line_is_an_error_not_a_band() {
+        let f = [10u8; 16 * 16];
+        let mut b: BandFinder<16, 16> =
+            BandFinder::new(16, 16, PixelFormat::Gray8, Channel::Luma).unwrap();
+        b.add_frame(&f, 16).unwrap();
+        assert_eq!(b.band(0.05), Err(BandError::NoLine));
+        assert!(b.add_frame(&f[..100], 16).is_err());
+        assert!(BandFinder::<16, 16>::new(17, 16, PixelFormat::Gray8, Channel::Luma).is_err());
+    }
+}

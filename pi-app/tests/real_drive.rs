@@ -1,0 +1,138 @@
+//! The real drive: 85 photographs of a robot driving through wooden blocks
+//! (`../shared/data/real/floor-blocks/`, see its README). Never copied into
+//! the repository; read from the shared folder beside the checkout.
+//!
+//! Expectations were written down by looking at every frame (the line band,
+//! rows ~190..300, with the corridor 0.30..0.70 of the width marked), by the
+//! rule: the line broken or displaced inside the corridor → not forward; the
+//! corridor's line whole and on the floor → forward.
+//!
+//! * blocked: 3–23 (blocks across the corridor, line jumps onto their faces),
+//!   28–37, 40–54;
+//! * clear: 57–86 (the end of the drive; a block far behind the line in 57);
+//! * not asserted, reported: 2, 24–27, 38, 39, 55, 56 — a block stands
+//!   exactly where the laser meets the floor, so the line is neither broken
+//!   nor displaced by more than a pixel or two; no line laser can tell these
+//!   from a clear floor, and a careful person could call them either way.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn shared() -> PathBuf {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    let beside = root.join("../shared");
+    if beside.join("data/real").is_dir() {
+        return beside;
+    }
+    if let Ok(p) = std::env::var("LASERLINE_SHARED") {
+        return PathBuf::from(p);
+    }
+    panic!(
+        "the real photographs are missing: expected {} (or set LASERLINE_SHARED)",
+        beside.display()
+    );
+}
+
+fn expected(n: u32) -> Option<bool> {
+    let blocked = (3..=23).contains(&n) || (28..=37).contains(&n) || (40..=54).contains(&n);
+    let clear = (57..=86).contains(&n);
+    match (blocked, clear) {
+        (true, _) => Some(false),
+        (_, true) => Some(true),
+        _ => None,
+    }
+}
+
+/// Runs replay and returns (frame number, decision) per line.
+fn replay(args: &[&str]) -> Vec<(u32, String)> {
+    let dir = shared().join("data/real/floor-blocks");
+    let out = Command::new(env!("CARGO_BIN_EXE_laserline"))
+        .arg("replay")
+        .args(args)
+        .arg(&dir)
+        .output()
+        .expect("run laserline");
+    assert!(
+        out.status.success(),
+        "replay failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    let v: Vec<(u32, String)> = text
+        .lines()
+        .map(|l| {
+            let j: serde_json::Value = serde_json::from_str(l).unwrap();
+            let frame = j["frame"].as_str().unwrap();
+            let n: u32 = frame[3..7].parse().unwrap();
+            (n, j["decision"].as_str().unwrap().to_string())
+        })
+        .collect();
+    assert_eq!(v.len(), 85, "one line per frame");
+    v
+}
+
+fn check(args: &[&str]) {
+    let mut misses = Vec::new();
+    let mut unjudged = Vec::new();
+    for (n, d) in replay(args) {
+        match expected(n) {
+            Some(true) if d != "forward" => {
+                misses.push(format!("img{n:04}: {d}, expected forward"))
+            }
+            Some(false) if d == "forward" => {
+                misses.push(format!("img{n:04}: forward, expected not forward"))
+            }
+            None => unjudged.push(format!("{n}:{d}")),
+            _ => {}
+        }
+    }
+    eprintln!("{args:?}: not judged: {}", unjudged.join(" "));
+    assert!(
+        misses.is_empty(),
+        "{args:?}: {} misses:\n{}",
+        misses.len(),
+        misses.join("\n")
+    );
+}
+
+#[test]
+fn real_drive_with_stripe_auto() {
+    check(&["--stripe", "auto"]);
+}
+
+#[test]
+fn real_drive_with_the_band_given_by_hand() {
+    check(&["--stripe", "0.45:0.65"]);
+}
+
+#[test]
+fn real_drive_at_four_connectivity() {
+    check(&["--stripe", "auto", "--connectivity", "4"]);
+}
+
+/// The thesis's fixed red threshold on this lit beige floor: the whole floor
+/// passes R > 80, the line is lost, and it turns on clear frames. Kept as a
+/// measured fact of the baseline, not as a goal.
+#[test]
+fn thesis_baseline_loses_the_line_on_the_lit_floor() {
+    let v = replay(&[
+        "--rule",
+        "thesis",
+        "--channel",
+        "red",
+        "--threshold",
+        "80",
+        "--stripe",
+        "0.45:0.65",
+        "--min-area",
+        "101",
+        "--max-area",
+        "0.0999",
+    ]);
+    let false_turns = v
+        .iter()
+        .filter(|(n, d)| expected(*n) == Some(true) && d != "forward")
+        .count();
+    eprintln!("thesis: {false_turns} of 30 clear frames turned");
+    assert!(false_turns > 15);
+}
