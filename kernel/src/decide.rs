@@ -366,12 +366,14 @@ impl<const W: usize> Steering<W> {
             None => v.decision,
             Some(prev) => {
                 let want = v.decision;
+                // Stopping or turning away is never delayed; going forward
+                // again needs `to_forward` clear frames in a row, and a turn
+                // swaps sides only after `swap_turn` frames.
                 let needed = match (prev, want) {
                     _ if prev == want => 0,
                     (_, Decision::Stop) => 0,
-                    (Decision::Forward, _) => 0,
-                    (Decision::Stop, _) => 0,
                     (_, Decision::Forward) => h.to_forward,
+                    (Decision::Forward | Decision::Stop, _) => 0,
                     _ => h.swap_turn,
                 };
                 let count = match self.pending {
@@ -893,6 +895,13 @@ mod tests {
         assert_eq!(verdict_of(&clear, &mut st).decision, Decision::Forward);
         let none = frame(|_| None);
         assert_eq!(verdict_of(&none, &mut st).decision, Decision::Stop); // at once
+        assert_eq!(verdict_of(&clear, &mut st).decision, Decision::Stop); // held
+        assert_eq!(verdict_of(&clear, &mut st).decision, Decision::Stop);
+        assert_eq!(verdict_of(&clear, &mut st).decision, Decision::Forward);
+        let right = frame(|x| if x < 110 { None } else { Some(35) });
+        assert_eq!(verdict_of(&right, &mut st).decision, Decision::Right);
+        assert_eq!(verdict_of(&left, &mut st).decision, Decision::Right); // held
+        assert_eq!(verdict_of(&left, &mut st).decision, Decision::Left);
     }
 
     #[test]

@@ -3,6 +3,7 @@
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
+use laserline_kernel::decide::{Hysteresis, SteeringParams};
 use laserline_kernel::{Channel, Config, Connectivity, PixelFormat, Span, Threshold};
 
 /// The detector options of `../shared/DESIGN.md` §4.
@@ -34,6 +35,11 @@ pub struct DetectArgs {
     /// baseline: width of line left and right of the centre).
     #[arg(long, default_value = "steering", value_parser = ["steering", "thesis"])]
     pub rule: String,
+    /// Hysteresis for a sequence of frames: clear frames needed to return to
+    /// forward (and frames of the other turn to swap sides). 0 = off, for
+    /// independent frames.
+    #[arg(long, default_value_t = 0)]
+    pub hysteresis: u8,
     /// Include the blob list in each JSON line.
     #[arg(long)]
     pub blobs: bool,
@@ -136,6 +142,19 @@ impl DetectArgs {
             Connectivity::Eight
         };
         Ok(c)
+    }
+}
+
+impl DetectArgs {
+    /// The steering rule's parameters from the options.
+    pub fn steering(&self) -> SteeringParams {
+        SteeringParams {
+            hysteresis: (self.hysteresis > 0).then_some(Hysteresis {
+                to_forward: self.hysteresis,
+                swap_turn: self.hysteresis,
+            }),
+            ..SteeringParams::default()
+        }
     }
 }
 

@@ -6,7 +6,7 @@ use crate::report::{BlobJson, FrameLine, GapJson};
 use anyhow::Result;
 use clap::Args;
 use laserline_kernel::band::BandFinder;
-use laserline_kernel::decide::{Steering, SteeringParams};
+use laserline_kernel::decide::Steering;
 use laserline_kernel::{Detector, Span};
 use std::io::Write;
 use std::path::PathBuf;
@@ -40,7 +40,7 @@ pub fn run(a: ReplayArgs) -> Result<ExitCode> {
     let mut out = stdout.lock();
     let mut failed = 0usize;
     let mut det: Slot = None;
-    let mut steering = Box::new(AppSteering::new(SteeringParams::default()));
+    let mut steering = Box::new(AppSteering::new(a.detect.steering()));
     for path in &files {
         let name = path
             .file_name()
