@@ -261,8 +261,13 @@ pub struct SteeringParams {
     /// Largest bow of the floor line (lens distortion), as a fraction of the
     /// frame height, between the centre and the ends of the line.
     pub max_bow: f32,
-    /// Whether an obstacle moves the line up the image (smaller row). True
-    /// for a camera mounted above the laser, the usual build.
+    /// Whether an obstacle moves the line up the image (smaller row).
+    ///
+    /// Geometry decides it: with the laser mounted *above* the camera and
+    /// pitched down to the floor (as on the real drive in the tests), the
+    /// sheet meets a nearer obstacle higher up and the camera sees it higher
+    /// in the image; with the laser *below* the camera it is seen lower.
+    /// Default `true`.
     pub nearer_is_up: bool,
     /// A known floor line (from `calibrate stripe`), and how far (rows) this
     /// frame's floor may be from it. Without one the floor is found in each

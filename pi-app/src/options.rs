@@ -40,6 +40,10 @@ pub struct DetectArgs {
     /// independent frames.
     #[arg(long, default_value_t = 0)]
     pub hysteresis: u8,
+    /// Which way an obstacle moves the line in the image: `up` when the
+    /// laser is mounted above the camera, `down` when below.
+    #[arg(long, default_value = "up", value_parser = ["up", "down"])]
+    pub nearer: String,
     /// Include the blob list in each JSON line.
     #[arg(long)]
     pub blobs: bool,
@@ -153,6 +157,7 @@ impl DetectArgs {
                 to_forward: self.hysteresis,
                 swap_turn: self.hysteresis,
             }),
+            nearer_is_up: self.nearer == "up",
             ..SteeringParams::default()
         }
     }
