@@ -130,7 +130,8 @@ pub enum LabelError {
     RowOrder {
         /// The row given.
         got: u16,
-        /// The smallest row acceptable.
+        /// The smallest row acceptable (`u16::MAX` once row `u16::MAX` was
+        /// given: no row can follow it).
         expected: u16,
     },
 }
@@ -173,8 +174,9 @@ const FREE: u16 = u16::MAX;
 #[derive(Clone, Copy)]
 struct Slot {
     parent: u16,
-    /// Row stamp (row + 1) of the last row whose runs resolved to this root.
-    seen: u16,
+    /// Row stamp (row + 1, so `u32`: row `u16::MAX` must not wrap to the
+    /// stamp of "no row") of the last row whose runs resolved to this root.
+    seen: u32,
     blob: Blob,
 }
 
@@ -231,7 +233,8 @@ pub struct Labeler<const R: usize, const L: usize, const B: usize> {
     slots: [Slot; L],
     free: Vec<u16, L>,
     out: Vec<Blob, B>,
-    next_row: u16,
+    /// The smallest row acceptable next (`u32`: one past row `u16::MAX`).
+    next_row: u32,
     rows: u16,
     flags: LabelFlags,
     blobs_total: u32,
@@ -310,16 +313,17 @@ impl<const R: usize, const L: usize, const B: usize> Labeler<R, L, B> {
     /// Adds row `y` with its runs. Rows must increase; a skipped row counts as
     /// a row without laser.
     pub fn push_row(&mut self, y: u16, runs: &[Run]) -> Result<(), LabelError> {
-        if self.rows > 0 && y < self.next_row {
+        if self.rows > 0 && (y as u32) < self.next_row {
             return Err(LabelError::RowOrder {
                 got: y,
-                expected: self.next_row,
+                expected: self.next_row.min(u16::MAX as u32) as u16,
             });
         }
         self.check_runs(runs)?;
-        if self.rows > 0 && y > self.next_row {
-            // A gap: nothing of the row above can touch this row.
-            self.retire_prev(y);
+        if self.rows > 0 && y as u32 > self.next_row {
+            // A gap: nothing of the row above can touch this row. The row
+            // above had stamp `next_row`, so `y` (larger) retires it all.
+            self.retire_prev(y as u32);
             self.prev.clear();
         }
         self.push_checked(y, runs);
@@ -330,22 +334,23 @@ impl<const R: usize, const L: usize, const B: usize> Labeler<R, L, B> {
     /// produced `runs` with [`crate::runs::extract`] and rows in order.
     pub(crate) fn push_checked(&mut self, y: u16, runs: &[Run]) {
         debug_assert!(self.check_runs(runs).is_ok());
-        let stamp = y.wrapping_add(1);
+        let stamp = y as u32 + 1;
+        // Compared in u32: `end + reach` reaches 65536 at width `u16::MAX`.
         let reach = match self.connectivity {
-            Connectivity::Four => 0u16,
-            Connectivity::Eight => 1u16,
+            Connectivity::Four => 0u32,
+            Connectivity::Eight => 1u32,
         };
         self.cur.clear();
         let mut j = 0usize;
         for &run in runs {
             self.runs_total += 1;
             // Skip runs of the row above that end before this run can touch.
-            while j < self.prev.len() && self.prev[j].0.end + reach <= run.start {
+            while j < self.prev.len() && self.prev[j].0.end as u32 + reach <= run.start as u32 {
                 j += 1;
             }
             let mut label = FREE;
             let mut i = j;
-            while i < self.prev.len() && self.prev[i].0.start < run.end + reach {
+            while i < self.prev.len() && (self.prev[i].0.start as u32) < run.end as u32 + reach {
                 let r = self.find(self.prev[i].1);
                 label = if label == FREE {
                     r
@@ -384,12 +389,12 @@ impl<const R: usize, const L: usize, const B: usize> Labeler<R, L, B> {
         }
         self.retire_prev(stamp);
         core::mem::swap(&mut self.prev, &mut self.cur);
-        self.next_row = y.saturating_add(1);
+        self.next_row = y as u32 + 1;
         self.rows = self.rows.saturating_add(1);
     }
 
     /// Frees the slots of the row above that this row did not continue.
-    fn retire_prev(&mut self, stamp: u16) {
+    fn retire_prev(&mut self, stamp: u32) {
         for k in 0..self.prev.len() {
             let p = self.prev[k].1;
             let slot = self.slots[p as usize];
@@ -450,8 +455,8 @@ impl<const R: usize, const L: usize, const B: usize> Labeler<R, L, B> {
     /// Ends the frame: every blob still open is finished. Returns the blobs
     /// that passed the area filter, in the order they were finished.
     pub fn finish(&mut self) -> &[Blob] {
-        // A stamp no row can have: the next row's.
-        let stamp = self.next_row.wrapping_add(1);
+        // A stamp no row pushed so far can have: the next row's.
+        let stamp = self.next_row + 1;
         self.retire_prev(stamp);
         self.prev.clear();
         &self.out
@@ -605,5 +610,67 @@ mod tests {
         l.push_row(0, &[Run { start: 0, end: 2 }]).unwrap();
         l.push_row(2, &[Run { start: 0, end: 2 }]).unwrap();
         assert_eq!(l.finish().len(), 2);
+    }
+
+    /// Regression: at width `u16::MAX` a run ends at 65535 and `end + 1`
+    /// (8-connectivity reach) overflowed `u16`: a panic in debug builds and a
+    /// wrapped comparison (every run above skipped, blobs split) in release.
+    #[test]
+    fn full_u16_width_does_not_overflow_the_reach() {
+        let mut l: Labeler<4, 8, 8> = Labeler::new(u16::MAX, Connectivity::Eight, AreaFilter::ALL);
+        let last = [Run {
+            start: 65533,
+            end: 65535,
+        }];
+        l.push_row(0, &last).unwrap();
+        l.push_row(
+            1,
+            &[
+                Run { start: 0, end: 1 },
+                Run {
+                    start: 65532,
+                    end: 65533,
+                },
+            ],
+        )
+        .unwrap();
+        let b = l.finish();
+        assert_eq!(b.len(), 2);
+        let big = b.iter().find(|b| b.area == 3).unwrap();
+        assert_eq!(
+            (big.left, big.right, big.top, big.bottom),
+            (65532, 65534, 0, 1)
+        );
+    }
+
+    /// Regression: the row stamp was `y + 1` in `u16`, so row `u16::MAX`
+    /// stamped its blobs 0, which is also what `finish` computed as the
+    /// "no row" stamp: its blobs were never emitted (a clean-looking, empty
+    /// result), and the same row could be pushed twice.
+    #[test]
+    fn the_last_u16_row_is_emitted_and_cannot_repeat() {
+        let mut l: Labeler<4, 8, 8> = Labeler::new(8, Connectivity::Eight, AreaFilter::ALL);
+        l.push_row(u16::MAX - 1, &[Run { start: 0, end: 2 }])
+            .unwrap();
+        l.push_row(
+            u16::MAX,
+            &[Run { start: 1, end: 3 }, Run { start: 5, end: 6 }],
+        )
+        .unwrap();
+        assert_eq!(
+            l.push_row(u16::MAX, &[]),
+            Err(LabelError::RowOrder {
+                got: u16::MAX,
+                expected: u16::MAX
+            })
+        );
+        let mut v: StdVec<_> = l
+            .finish()
+            .iter()
+            .map(|b| (b.area, b.top, b.bottom))
+            .collect();
+        v.sort();
+        assert_eq!(v, [(1, u16::MAX, u16::MAX), (4, u16::MAX - 1, u16::MAX)]);
+        assert!(!l.flags().any());
     }
 }
