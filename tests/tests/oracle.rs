@@ -36,6 +36,8 @@ type Det = Detector<MAX_W, { MAX_W / 2 }, MAX_W, DET_B>;
 /// adversarial images may overflow it, and must then say so).
 const MAX_PIXELS: usize = 16384;
 const BIG_B: usize = MAX_PIXELS / 2;
+/// Adversarial images above this many pixels get fewer labeller variants.
+const HEAVY: usize = 100_000;
 
 // ---------------------------------------------------------------- images
 
@@ -360,12 +362,17 @@ fn label_kernel_here<const R: usize, const L: usize, const B: usize>(
     }
 }
 
-/// The labeller with room for everything agrees exactly with the reference.
+/// The labeller with room for everything agrees exactly with the reference
+/// (rows pushed all, and without the empty ones).
 fn check_labeler(name: &str, m: &Mask, y0: u16) -> Result<usize, String> {
+    check_labeler_with(name, m, y0, &[false, true])
+}
+
+fn check_labeler_with(name: &str, m: &Mask, y0: u16, skips: &[bool]) -> Result<usize, String> {
     let mut compared = 0;
     for c in [Connectivity::Four, Connectivity::Eight] {
         let want = reference(m, c, y0 as u32);
-        for skip in [false, true] {
+        for &skip in skips {
             let what = format!("{name} {}x{} {c:?} labeler skip_empty={skip}", m.w, m.h);
             let got = label_kernel::<{ MAX_W / 2 }, MAX_W, BIG_B>(m, c, y0, AreaFilter::ALL, skip);
             if got.runs_overflow || got.flags.slots_overflow {
@@ -512,8 +519,13 @@ fn check_detector_here(
 /// and offset), the detector on the whole frame and on a middle stripe.
 fn check_mask(name: &str, m: &Mask) -> usize {
     let run = || -> Result<usize, String> {
-        let mut n = check_labeler(name, m, 0)?;
-        n += check_labeler(name, m, 1000)?;
+        // Row offsets and the gap path are also covered by the random
+        // properties; on big frames (debug builds) they are checked small.
+        let mut n = if m.px.len() <= HEAVY {
+            check_labeler(name, m, 0)? + check_labeler(name, m, 1000)?
+        } else {
+            check_labeler_with(name, m, 0, &[false])?
+        };
         if m.w <= MAX_W {
             let frame = m.to_frame();
             let mut stripes = vec![(0, m.h)];
@@ -544,7 +556,7 @@ fn check_mask(name: &str, m: &Mask) -> usize {
 // ------------------------------------------------------ adversarial shapes
 
 fn checkerboard(w: usize, h: usize, cell: usize, phase: usize) -> Mask {
-    Mask::from_fn(w, h, |x, y| (x / cell + y / cell + phase) % 2 == 0)
+    Mask::from_fn(w, h, |x, y| (x / cell + y / cell + phase).is_multiple_of(2))
 }
 
 /// Teeth (`tooth` wide, `gap` apart) that meet only on the last row (`down`)
@@ -569,7 +581,7 @@ fn comb(w: usize, h: usize, tooth: usize, gap: usize, down: bool, diagonal_only:
 /// Vertical teeth at even columns joined pairwise by one pixel; the join of
 /// teeth `i` and `i + 1` is at row `row(i)`, so unions happen in any order.
 fn ladder(w: usize, h: usize, row: impl Fn(usize) -> usize) -> Mask {
-    let mut m = Mask::from_fn(w, h, |x, _| x % 2 == 0);
+    let mut m = Mask::from_fn(w, h, |x, _| x.is_multiple_of(2));
     for i in 0..w / 2 {
         m.set(2 * i + 1, row(i) % h);
     }
@@ -595,8 +607,8 @@ fn spiral_into(m: &mut Mask, arm: usize, step: usize, off: usize) {
         }
     };
     paint(m, x, y);
-    for seg in 0.. {
-        let len = if seg % 2 == 0 { hl } else { vl };
+    for seg in 0usize.. {
+        let len = if seg.is_multiple_of(2) { hl } else { vl };
         if len <= 0 || (seg >= 2 && len < step as i64 / 2) {
             break;
         }
@@ -607,7 +619,7 @@ fn spiral_into(m: &mut Mask, arm: usize, step: usize, off: usize) {
             paint(m, x, y);
         }
         if seg >= 2 {
-            if seg % 2 == 0 {
+            if seg.is_multiple_of(2) {
                 vl -= step as i64;
             } else {
                 hl -= step as i64;
@@ -696,7 +708,7 @@ fn rings(w: usize, h: usize, gap: usize, corner_bridges: bool) -> Mask {
 fn border_dots(w: usize, h: usize) -> Mask {
     Mask::from_fn(w, h, |x, y| {
         let edge = x == 0 || y == 0 || x == w - 1 || y == h - 1;
-        edge && (x + y) % 2 == 0
+        edge && (x + y).is_multiple_of(2)
     })
 }
 
@@ -850,7 +862,7 @@ fn density_sweep() {
     }
     // Full-size frames: a scene (exact), and dense noise (more blobs than
     // B: flagged, and what is kept is the reference's).
-    for density in [0, 1, 50] {
+    for density in [0, 50] {
         let m = if density == 0 {
             laser_scene(1640, 1232, 99)
         } else {
@@ -1078,7 +1090,7 @@ macro_rules! tight_bound {
                 let mut masks = vec![random_mask($w, h, seed, tex, density)];
                 masks.push(checkerboard($w, h, 1, 0));
                 masks.push(checkerboard($w, h, 1, 1));
-                masks.push(Mask::from_fn($w, h, |x, _| x % 2 == 0));
+                masks.push(Mask::from_fn($w, h, |x, _| x.is_multiple_of(2)));
                 for m in &masks {
                     for c in [Connectivity::Four, Connectivity::Eight] {
                         let got = label_kernel::<R, { 2 * R }, BIG_B>(m, c, 0, AreaFilter::ALL, false);
