@@ -1002,11 +1002,11 @@ proptest! {
         seed in any::<u64>(),
         tex in texture(),
         density in 0u32..=100,
-        t in prop_oneof![Just(0u8), Just(127u8), Just(254u8), Just(255u8), any::<u8>()],
+        t in prop_oneof![1 => Just(0u8), 2 => Just(127u8), 1 => Just(254u8), 1 => Just(255u8), 6 => any::<u8>()],
         (a, b) in (0.0f64..1.0, 0.0f64..1.0),
         eight in any::<bool>(),
-        min_area in prop_oneof![Just(0u32), Just(1u32), 0u32..8, 0u32..200],
-        frac in prop_oneof![Just(1.0f32), 0.001f32..1.0],
+        min_area in prop_oneof![3 => Just(1u32), 1 => Just(0u32), 3 => 0u32..8, 1 => 0u32..200],
+        frac in prop_oneof![2 => Just(1.0f32), 1 => 0.001f32..0.05, 2 => 0.05f32..1.0],
     ) {
         let m = random_mask(w, h, seed, tex, density);
         let frame = grey_frame(w, h, seed, t, &m);
