@@ -49,15 +49,28 @@ pub fn expand(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
 
 /// Decodes one file. Grey images stay grey; everything else becomes RGB24.
 pub fn load(path: &Path) -> Result<Frame> {
-    let img = image::ImageReader::open(path)
-        .with_context(|| format!("{}: cannot open", path.display()))?
-        .with_guessed_format()
-        .with_context(|| format!("{}: cannot read", path.display()))?
-        .decode()
-        .with_context(|| format!("{}: cannot decode image", path.display()))?;
+    let bytes = std::fs::read(path).with_context(|| format!("{}: cannot open", path.display()))?;
+    decode(&bytes).with_context(|| path.display().to_string())
+}
+
+/// Decodes an image file held in memory (PNG, JPEG, PPM/PGM, by content,
+/// not by name). Grey images stay grey; everything else becomes RGB24.
+///
+/// JPEGs are decoded strictly: the `image` crate's JPEG decoder is lenient
+/// and turns a corrupt or truncated body into grey pixels without an error,
+/// which would give a verdict for a frame that was never read.
+pub fn decode(bytes: &[u8]) -> Result<Frame> {
+    if bytes.is_empty() {
+        anyhow::bail!("empty file");
+    }
+    let format = image::guess_format(bytes).context("not a PNG, JPEG or PPM/PGM image")?;
+    if format == image::ImageFormat::Jpeg {
+        return decode_jpeg_strict(bytes);
+    }
+    let img = image::load_from_memory_with_format(bytes, format).context("cannot decode image")?;
     let (width, height) = (img.width(), img.height());
     if width == 0 || height == 0 {
-        anyhow::bail!("{}: image has no pixels", path.display());
+        anyhow::bail!("image has no pixels");
     }
     let (format, data) = match img {
         image::DynamicImage::ImageLuma8(g) => (PixelFormat::Gray8, g.into_raw()),
@@ -69,4 +82,96 @@ pub fn load(path: &Path) -> Result<Frame> {
         format,
         data,
     })
+}
+
+fn decode_jpeg_strict(bytes: &[u8]) -> Result<Frame> {
+    use zune_jpeg::zune_core::{
+        bytestream::ZCursor, colorspace::ColorSpace, options::DecoderOptions,
+    };
+    let opts = DecoderOptions::default()
+        .set_strict_mode(true)
+        .set_max_width(u16::MAX as usize)
+        .set_max_height(u16::MAX as usize);
+    let mut d = zune_jpeg::JpegDecoder::new_with_options(ZCursor::new(bytes), opts);
+    d.decode_headers()
+        .map_err(|e| anyhow::anyhow!("cannot decode image: JPEG: {e:?}"))?;
+    let grey = d.input_colorspace() == Some(ColorSpace::Luma);
+    let (out, format) = if grey {
+        (ColorSpace::Luma, PixelFormat::Gray8)
+    } else {
+        (ColorSpace::RGB, PixelFormat::Rgb24)
+    };
+    d.set_options(opts.jpeg_set_out_colorspace(out));
+    let data = d
+        .decode()
+        .map_err(|e| anyhow::anyhow!("cannot decode image: JPEG: {e:?}"))?;
+    let (w, h) = d.dimensions().unwrap_or((0, 0));
+    let (width, height) = (w as u32, h as u32);
+    if width == 0 || height == 0 {
+        anyhow::bail!("image has no pixels");
+    }
+    if data.len() != format.row_bytes(w) * h {
+        anyhow::bail!(
+            "cannot decode image: JPEG: {} bytes decoded for {w}x{h}",
+            data.len()
+        );
+    }
+    Ok(Frame {
+        width,
+        height,
+        format,
+        data,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn jpeg(img: image::DynamicImage) -> Vec<u8> {
+        let mut buf = std::io::Cursor::new(Vec::new());
+        img.write_to(&mut buf, image::ImageFormat::Jpeg).unwrap();
+        buf.into_inner()
+    }
+
+    /// The strict JPEG path gives the same pixels as the `image` crate.
+    #[test]
+    fn strict_jpeg_matches_image_crate() {
+        let rgb = image::RgbImage::from_fn(37, 21, |x, y| {
+            image::Rgb([(x * 7) as u8, (y * 11) as u8, ((x + y) * 3) as u8])
+        });
+        let grey = image::GrayImage::from_fn(19, 9, |x, y| image::Luma([(x * y) as u8]));
+        for (img, fmt) in [
+            (image::DynamicImage::ImageRgb8(rgb), PixelFormat::Rgb24),
+            (image::DynamicImage::ImageLuma8(grey), PixelFormat::Gray8),
+        ] {
+            let bytes = jpeg(img);
+            let f = decode(&bytes).unwrap();
+            let want = image::load_from_memory(&bytes).unwrap();
+            assert_eq!(
+                (f.width, f.height, f.format),
+                (want.width(), want.height(), fmt)
+            );
+            let want = match want {
+                image::DynamicImage::ImageLuma8(g) => g.into_raw(),
+                o => o.into_rgb8().into_raw(),
+            };
+            assert_eq!(f.data, want);
+        }
+    }
+
+    #[test]
+    fn corrupt_and_truncated_jpegs_are_errors() {
+        let rgb =
+            image::RgbImage::from_fn(64, 48, |x, y| image::Rgb([x as u8 * 4, y as u8 * 5, 9]));
+        let bytes = jpeg(image::DynamicImage::ImageRgb8(rgb));
+        assert!(decode(&bytes[..bytes.len() / 2]).is_err());
+        let mut bad = bytes.clone();
+        let n = bad.len();
+        for (i, b) in bad[n / 2..n - 2].iter_mut().enumerate() {
+            *b = (i * 151 + 7) as u8;
+        }
+        assert!(decode(&bad).is_err());
+        assert!(decode(&[]).is_err());
+    }
 }

@@ -2,10 +2,12 @@
 //!
 //! Parsing, I/O and hardware only; every decision is made by the kernel.
 
-mod frames;
-mod options;
 mod replay;
 mod report;
+
+// Parsers and readers live in the library target (src/lib.rs) so the fuzz
+// targets can reach them; `crate::frames` etc. resolve through this import.
+use laserline::{frames, options};
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;

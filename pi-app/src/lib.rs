@@ -1,0 +1,9 @@
+//! The parsers and file readers of the `laserline` app, as a library so that
+//! the fuzz targets (`fuzz/`) and tests can call them directly. The binary
+//! (`main.rs`) uses these modules through `laserline::...`.
+//!
+//! This is not a published API: the items are the app's own internals.
+#![allow(missing_docs)]
+
+pub mod frames;
+pub mod options;
