@@ -126,6 +126,13 @@ pub enum LabelError {
     /// A run is empty, reversed, overlaps or touches the one before it, or
     /// lies beyond the configured width.
     BadRuns,
+    /// More runs than the labeller's `R` (runs per row) holds.
+    TooManyRuns {
+        /// Runs given.
+        got: usize,
+        /// The capacity `R`.
+        max: usize,
+    },
     /// Rows must come strictly top to bottom.
     RowOrder {
         /// The row given.
@@ -139,6 +146,9 @@ impl core::fmt::Display for LabelError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
             LabelError::BadRuns => f.write_str("runs must be non-empty, sorted and separated"),
+            LabelError::TooManyRuns { got, max } => {
+                write!(f, "{got} runs in one row, the labeller holds {max}")
+            }
             LabelError::RowOrder { got, expected } => {
                 write!(
                     f,
@@ -294,9 +304,17 @@ impl<const R: usize, const L: usize, const B: usize> Labeler<R, L, B> {
         self.filter = filter;
     }
 
-    /// Checks a run list: non-empty runs, sorted, separated by at least one
-    /// background pixel, inside the width.
+    /// Checks a run list: at most `R` runs, non-empty, sorted, separated by
+    /// at least one background pixel, inside the width.
     pub fn check_runs(&self, runs: &[Run]) -> Result<(), LabelError> {
+        // More than R would not fit the row buffer and be lost without a
+        // flag (found by fuzzing).
+        if runs.len() > R {
+            return Err(LabelError::TooManyRuns {
+                got: runs.len(),
+                max: R,
+            });
+        }
         let mut min_start = 0u32;
         for r in runs {
             if (r.start as u32) < min_start || r.end <= r.start || r.end > self.width {
@@ -307,10 +325,12 @@ impl<const R: usize, const L: usize, const B: usize> Labeler<R, L, B> {
         Ok(())
     }
 
-    /// Adds row `y` with its runs. Rows must increase; a skipped row counts as
-    /// a row without laser.
+    /// Adds row `y` with its runs. Rows must increase and be below
+    /// `u16::MAX`; a skipped row counts as a row without laser.
     pub fn push_row(&mut self, y: u16, runs: &[Run]) -> Result<(), LabelError> {
-        if self.rows > 0 && y < self.next_row {
+        // `next_row` saturates, so after row u16::MAX a repeat of it could not
+        // be told from the next row: that row is refused (found by fuzzing).
+        if y == u16::MAX || (self.rows > 0 && y < self.next_row) {
             return Err(LabelError::RowOrder {
                 got: y,
                 expected: self.next_row,
@@ -584,6 +604,36 @@ mod tests {
                 expected: 6
             })
         );
+    }
+
+    /// Regressions from the `labeler_runs` fuzz target: row `u16::MAX` was
+    /// accepted twice in a row (the row counter saturates), and more runs
+    /// than `R` were accepted and the extra ones lost without a flag.
+    #[test]
+    fn fuzz_regressions_last_row_and_too_many_runs() {
+        let mut l: Labeler<4, 8, 8> = Labeler::new(8, Connectivity::Eight, AreaFilter::ALL);
+        l.push_row(u16::MAX - 1, &[Run { start: 0, end: 2 }])
+            .unwrap();
+        assert!(matches!(
+            l.push_row(u16::MAX, &[Run { start: 0, end: 2 }]),
+            Err(LabelError::RowOrder { .. })
+        ));
+        assert_eq!(l.finish().len(), 1);
+
+        let mut l: Labeler<4, 5, 3> = Labeler::new(64, Connectivity::Eight, AreaFilter::ALL);
+        let five: StdVec<Run> = (0..5)
+            .map(|i| Run {
+                start: 5 + 10 * i,
+                end: 10 + 10 * i,
+            })
+            .collect();
+        assert_eq!(
+            l.push_row(0, &five),
+            Err(LabelError::TooManyRuns { got: 5, max: 4 })
+        );
+        l.push_row(1, &five[..4]).unwrap();
+        assert_eq!(l.finish().len(), 3);
+        assert!(l.flags().blobs_overflow);
     }
 
     #[test]

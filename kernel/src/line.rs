@@ -9,7 +9,9 @@
 //! or a faint reflection rows away from moving the line: the centroid of all
 //! pixels would land between them, on no surface at all.
 //!
-//! Memory: 20 bytes per column (the open segment and the best one).
+//! Memory: 32 bytes per column (the open segment and the best one). The
+//! row-weighted sums are 64-bit: Σ score·row of a column reaches 2³² once a
+//! stripe is about 5800 rows tall (found by fuzzing).
 
 use crate::runs::Run;
 
@@ -29,12 +31,12 @@ pub struct LinePoint {
 struct Column {
     /// Open segment: Σw, Σw·(y − top), last row (+1, 0 = none).
     sum_w: u32,
-    sum_wy: u32,
+    sum_wy: u64,
     last: u16,
     rows: u16,
     /// Best finished segment so far.
     best_w: u32,
-    best_wy: u32,
+    best_wy: u64,
     best_rows: u16,
     segments: u16,
 }
@@ -115,7 +117,7 @@ impl<const W: usize> LineProfile<W> {
                 }
                 let wgt = v.saturating_sub(threshold) as u32;
                 c.sum_w += wgt;
-                c.sum_wy += wgt * dy;
+                c.sum_wy += wgt as u64 * dy as u64;
                 c.rows += 1;
                 c.last = stamp;
             }
@@ -212,5 +214,20 @@ mod tests {
         let pt = p.at(0).unwrap();
         assert!((pt.row - 6.0).abs() < 1e-6);
         assert_eq!(p.segments(0), 3);
+    }
+
+    /// A saturated column 6000 rows tall: Σ w·dy passes 2³² (it overflowed a
+    /// 32-bit sum; regression from the `frame_bytes` fuzz target).
+    #[test]
+    fn tall_saturated_column_does_not_overflow() {
+        let mut p: LineProfile<1> = LineProfile::new();
+        p.reset(1, 0);
+        for y in 0..6000 {
+            p.push_row(y, &[255], &[run(0, 1)], 0);
+        }
+        p.finish();
+        let pt = p.at(0).unwrap();
+        assert_eq!((pt.strength, pt.thickness), (255 * 6000, 6000));
+        assert!((pt.row - 2999.5).abs() < 1e-3, "{}", pt.row);
     }
 }
