@@ -84,6 +84,9 @@ pub fn decode(bytes: &[u8]) -> Result<Frame> {
     })
 }
 
+/// Largest decoded frame accepted, as the `image` crate's default limit.
+const MAX_DECODED_BYTES: usize = 512 << 20;
+
 fn decode_jpeg_strict(bytes: &[u8]) -> Result<Frame> {
     use zune_jpeg::zune_core::{
         bytestream::ZCursor, colorspace::ColorSpace, options::DecoderOptions,
@@ -95,6 +98,12 @@ fn decode_jpeg_strict(bytes: &[u8]) -> Result<Frame> {
     let mut d = zune_jpeg::JpegDecoder::new_with_options(ZCursor::new(bytes), opts);
     d.decode_headers()
         .map_err(|e| anyhow::anyhow!("cannot decode image: JPEG: {e:?}"))?;
+    let (w, h) = d.dimensions().unwrap_or((0, 0));
+    // The same bound the `image` crate's default limits put on other formats:
+    // a corrupt header must not make the robot allocate gigabytes.
+    if w.saturating_mul(h).saturating_mul(3) > MAX_DECODED_BYTES {
+        anyhow::bail!("cannot decode image: JPEG: {w}x{h} is too large");
+    }
     let grey = d.input_colorspace() == Some(ColorSpace::Luma);
     let (out, format) = if grey {
         (ColorSpace::Luma, PixelFormat::Gray8)
@@ -105,7 +114,6 @@ fn decode_jpeg_strict(bytes: &[u8]) -> Result<Frame> {
     let data = d
         .decode()
         .map_err(|e| anyhow::anyhow!("cannot decode image: JPEG: {e:?}"))?;
-    let (w, h) = d.dimensions().unwrap_or((0, 0));
     let (width, height) = (w as u32, h as u32);
     if width == 0 || height == 0 {
         anyhow::bail!("image has no pixels");

@@ -11,10 +11,10 @@ use laserline_kernel::{Channel, Config, Connectivity, PixelFormat, Span, Thresho
 pub struct DetectArgs {
     /// Stripe rows as fractions of the height, `A:B` (e.g. `0.70:0.90`), or
     /// `auto` to find the laser's band from the frames themselves.
-    #[arg(long, default_value = "0.70:0.90")]
+    #[arg(long, default_value = "0.70:0.90", allow_hyphen_values = true)]
     pub stripe: String,
     /// Corridor columns as fractions of the width, `A:B`.
-    #[arg(long, default_value = "0.30:0.70")]
+    #[arg(long, default_value = "0.30:0.70", allow_hyphen_values = true)]
     pub corridor: String,
     /// Laser score: red, redness, luma or cr.
     #[arg(long, default_value = "redness")]

@@ -89,6 +89,18 @@ fn process(
             )
             .map_err(|e| anyhow::anyhow!("{}: {e:#}", path.display()))?;
         let d = AppDetector::new(cfg).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        // The stripe, corridor and range calibration are for one frame size: a
+        // frame of another size is an error, not a verdict on stale settings.
+        if let Some((_, (w, h, _))) = det.as_ref() {
+            if (*w, *h) != (frame.width, frame.height) {
+                anyhow::bail!(
+                    "{}: frame is {}x{}, the frames before it are {w}x{h}",
+                    path.display(),
+                    frame.width,
+                    frame.height
+                );
+            }
+        }
         *det = Some((Box::new(d), key));
     }
     let Some((d, _)) = det.as_mut() else {
