@@ -1,0 +1,173 @@
+//! Target 3: the app's parsers, through the `laserline` library target.
+//!
+//! The first byte picks the parser, the rest is its input:
+//! * 0 — the option value parsers (`A:B` fractions, channel, threshold) and
+//!   `Span::from_fractions` on what they accept;
+//! * 1 — a whole command line of detector flags (clap, `DetectArgs`), turned
+//!   into a kernel configuration for an arbitrary frame size: whatever the
+//!   options layer accepts must give a stripe and corridor inside the frame;
+//! * 2 — image file bytes (PNG, JPEG, PPM/PGM headers and bodies) through
+//!   `frames::decode`, the path `replay` reads files with, then the kernel on
+//!   the decoded frame as `replay` runs it;
+//! * 3 — TODO(config): the TOML `--config` file parser, once it is in main;
+//! * 4 — TODO(calibrate): the calibration record (YAML) parser, once it is
+//!   in main.
+#![no_main]
+
+use clap::Parser;
+use laserline::frames;
+use laserline::options::{self, DetectArgs};
+use laserline_fuzz::Bytes;
+use laserline_kernel::{ConfigError, Detector, PixelFormat, Span};
+use libfuzzer_sys::fuzz_target;
+
+/// The app's detector capacities (`replay::AppDetector`).
+type AppDetector = Detector<4096, 2048, 4096, 1024>;
+
+#[derive(Parser, Debug)]
+struct Cli {
+    #[command(flatten)]
+    detect: DetectArgs,
+}
+
+const FLAGS: [&str; 8] = [
+    "--stripe",
+    "--corridor",
+    "--channel",
+    "--threshold",
+    "--min-area",
+    "--max-area",
+    "--connectivity",
+    "--blobs",
+];
+
+fn value_parsers(data: &[u8]) {
+    let s = String::from_utf8_lossy(data);
+    let mut parts = s.splitn(2, '\0');
+    let v = parts.next().unwrap_or("");
+    let n = parts.next().map_or(0, |r| r.len() as u16);
+    if let Ok((a, b)) = options::parse_fractions("stripe", v) {
+        assert!(
+            a.is_finite() && b.is_finite() && 0.0 <= a && a < b && b <= 1.0,
+            "{v:?}"
+        );
+        if n > 0 {
+            let sp = Span::from_fractions(a, b, n).expect("accepted fractions give a span");
+            assert!(sp.start < sp.end && sp.end <= n, "{v:?} of {n}: {sp:?}");
+        }
+    } else if let Err(e) = options::parse_fractions("corridor", v) {
+        assert!(e.to_string().contains("--corridor"), "{e}");
+    }
+    if let Err(e) = options::parse_channel(v) {
+        assert!(e.to_string().contains("--channel"), "{e}");
+    }
+    if let Err(e) = options::parse_threshold(v) {
+        assert!(e.to_string().contains("--threshold"), "{e}");
+    }
+}
+
+fn command_line(data: &[u8]) {
+    let mut b = Bytes::new(data);
+    let (w, h) = (b.u16() as u32 * 3, b.u16() as u32);
+    let format = if b.u8() & 1 == 0 {
+        PixelFormat::Rgb24
+    } else {
+        PixelFormat::Gray8
+    };
+    let rest = String::from_utf8_lossy(b.rest()).into_owned();
+    let mut argv = vec!["laserline".to_string()];
+    for (i, tok) in rest.split('\0').enumerate() {
+        if i % 2 == 0 {
+            let k = tok.bytes().next().unwrap_or(0) as usize;
+            argv.push(FLAGS[k % FLAGS.len()].to_string());
+        } else {
+            argv.push(tok.to_string());
+        }
+    }
+    let Ok(cli) = Cli::try_parse_from(&argv) else {
+        return;
+    };
+    let d = cli.detect;
+    if d.validate().is_err() {
+        assert!(
+            d.config(w.max(1), h.max(1), format).is_err(),
+            "config after failed validate"
+        );
+        return;
+    }
+    let Ok(cfg) = d.config(w, h, format) else {
+        return;
+    };
+    // What the options layer accepts fits the frame.
+    assert!(
+        cfg.stripe.start < cfg.stripe.end && cfg.stripe.end as u32 <= h,
+        "{argv:?}: {cfg:?}"
+    );
+    assert!(
+        cfg.corridor.start < cfg.corridor.end && cfg.corridor.end as u32 <= w,
+        "{argv:?}: {cfg:?}"
+    );
+    if w as usize * h as usize > 1 << 20 {
+        return;
+    }
+    match AppDetector::new(cfg) {
+        Ok(mut det) => {
+            let frame = vec![77u8; format.row_bytes(w as usize) * h as usize];
+            det.process_frame(&frame, format.row_bytes(w as usize), true)
+                .expect("a whole frame of the configured size");
+        }
+        Err(e) => assert!(
+            matches!(
+                e,
+                ConfigError::Width { .. }
+                    | ConfigError::Height
+                    | ConfigError::Channel
+                    | ConfigError::MinArea
+            ),
+            "{argv:?}: options gave a config the kernel refuses: {e}"
+        ),
+    }
+}
+
+fn image_bytes(data: &[u8]) {
+    let Ok(frame) = frames::decode(data) else {
+        return;
+    };
+    assert!(frame.width > 0 && frame.height > 0);
+    assert_eq!(
+        frame.data.len(),
+        frame.stride() * frame.height as usize,
+        "decoded size"
+    );
+    let d = Cli::try_parse_from(["laserline", "--min-area", "1"])
+        .unwrap()
+        .detect;
+    let Ok(cfg) = d.config(frame.width, frame.height, frame.format) else {
+        assert!(frame.width > u16::MAX as u32 || frame.height > u16::MAX as u32);
+        return;
+    };
+    let Ok(mut det) = AppDetector::new(cfg) else {
+        return;
+    };
+    det.process_frame(&frame.data, frame.stride(), true)
+        .expect("a decoded frame is processable");
+}
+
+fuzz_target!(|data: &[u8]| {
+    let Some((&sel, rest)) = data.split_first() else {
+        return;
+    };
+    match sel % 5 {
+        0 => value_parsers(rest),
+        1 => command_line(rest),
+        2 => image_bytes(rest),
+        // TODO(config): fuzz the TOML `--config` parser here when it lands:
+        // any bytes → parse → Ok config whose keys all mirror flags, or an
+        // error naming the file and the key; never a panic.
+        3 => {}
+        // TODO(calibrate): fuzz the calibration record parser here when it
+        // lands: any bytes → parse → a record with image size, h and at
+        // least the points the fit needs, or an error naming the field.
+        _ => {}
+    }
+});
