@@ -90,12 +90,12 @@ fn command_line(data: &[u8]) {
     let d = cli.detect;
     if d.validate().is_err() {
         assert!(
-            d.config(w.max(1), h.max(1), format).is_err(),
+            d.config(w.max(1), h.max(1), format, None).is_err(),
             "config after failed validate"
         );
         return;
     }
-    let Ok(cfg) = d.config(w, h, format) else {
+    let Ok(cfg) = d.config(w, h, format, None) else {
         return;
     };
     // What the options layer accepts fits the frame.
@@ -142,7 +142,7 @@ fn image_bytes(data: &[u8]) {
     let d = Cli::try_parse_from(["laserline", "--min-area", "1"])
         .unwrap()
         .detect;
-    let Ok(cfg) = d.config(frame.width, frame.height, frame.format) else {
+    let Ok(cfg) = d.config(frame.width, frame.height, frame.format, None) else {
         assert!(frame.width > u16::MAX as u32 || frame.height > u16::MAX as u32);
         return;
     };

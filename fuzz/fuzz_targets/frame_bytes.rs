@@ -19,6 +19,8 @@
 #![no_main]
 
 use laserline_fuzz::*;
+use laserline_kernel::band::BandFinder;
+use laserline_kernel::decide::{Decision, Steering, SteeringParams};
 use laserline_kernel::detector::FrameError;
 use laserline_kernel::{Config, Detector, FrameSummary, Span, Threshold};
 use libfuzzer_sys::fuzz_target;
@@ -39,6 +41,26 @@ fn outcome(
         .map(|(_, p)| p.map(|p| (p.row.to_bits(), p.strength, p.thickness)))
         .collect();
     (*s, kernel_keys(d.blobs()), prof)
+}
+
+/// `--stripe auto`'s band finder on the same bytes: an error when the frame
+/// does not fit, otherwise a band inside the frame.
+fn band(cfg: &Config, frame: &[u8], stride: usize, margin: u8) {
+    let Ok(mut f) = BandFinder::<W, 2048>::new(cfg.width, cfg.height, cfg.format, cfg.channel)
+    else {
+        return;
+    };
+    let rb = cfg.format.row_bytes(cfg.width as usize);
+    let fits = stride >= rb && frame.len() >= stride * (cfg.height as usize - 1) + rb;
+    assert_eq!(f.add_frame(frame, stride).is_ok(), fits);
+    let margin = match margin {
+        255 => f32::NAN,
+        254 => f32::INFINITY,
+        m => m as f32 / 100.0 - 0.5,
+    };
+    if let Ok(b) = f.band(margin) {
+        assert!(b.start < b.end && b.end <= cfg.height, "band {b:?} of {}", cfg.height);
+    }
 }
 
 fn protocol(cfg: Config, script: &[u8]) {
@@ -174,6 +196,11 @@ fuzz_target!(|data: &[u8]| {
     };
     assert_eq!(s.rows, cfg.stripe.len());
     assert!(s.line_columns <= width);
+    let v = Steering::<W>::new(SteeringParams::default()).decide(d.profile(), &s, &cfg);
+    if s.flags.overflow() || s.line_columns == 0 {
+        assert_eq!(v.decision, Decision::Stop, "{v:?}");
+    }
+    band(&cfg, &frame, stride, t);
 
     // Stride independence: the stripe rows packed tightly.
     let mut packed = vec![0u8; rb * cfg.stripe.end as usize];

@@ -15,6 +15,7 @@
 #![no_main]
 
 use laserline_fuzz::*;
+use laserline_kernel::decide::{Decision, Hysteresis, Steering, SteeringParams, Verdict};
 use laserline_kernel::{
     Config, ConfigError, Connectivity, Detector, FrameSummary, Span, Threshold,
 };
@@ -202,6 +203,29 @@ fn check_frame<const R: usize, const L: usize, const B: usize>(
     }
 }
 
+/// The steering rule's safety contract (DESIGN.md §3): `Stop` on overflow
+/// and when there is no line; `Forward` only with a clear corridor; every
+/// number in range and every gap inside the frame, in order.
+fn check_verdict(v: &Verdict, s: &FrameSummary, c: &Config) {
+    if s.flags.overflow() {
+        assert_eq!(v.decision, Decision::Stop, "overflow must stop: {v:?}");
+    }
+    if s.line_columns == 0 {
+        assert_eq!(v.decision, Decision::Stop, "no line must stop: {v:?}");
+    }
+    if v.decision == Decision::Forward {
+        assert!(!v.corridor_blocked, "forward with a blocked corridor: {v:?}");
+    }
+    for f in [v.line_coverage, v.free_left, v.free_right] {
+        assert!((0.0..=1.0).contains(&f), "fraction out of range: {v:?}");
+    }
+    let mut last = 0u16;
+    for g in &v.gaps {
+        assert!(g.left >= last && g.left < g.right && g.right <= c.width, "gaps: {v:?}");
+        last = g.right;
+    }
+}
+
 fn run<const R: usize, const L: usize, const B: usize>(inp: &Input) {
     let cfg = inp.cfg;
     let should = valid(&cfg);
@@ -228,6 +252,12 @@ fn run<const R: usize, const L: usize, const B: usize>(inp: &Input) {
     let stride = rb + inp.stride_extra;
     let len = stride * h;
     let frames = 1 + (inp.mode >> 5) as usize % 3;
+    // Hysteresis over the frames of a stream when there are several.
+    let mut steering = Steering::<W>::new(SteeringParams {
+        hysteresis: (frames > 1).then(Hysteresis::default),
+        nearer_is_up: inp.stride_extra % 2 == 0,
+        ..SteeringParams::default()
+    });
     for k in 0..frames {
         let frame = frame_bytes(&inp.data, 2 * k, len);
         let off = (inp.mode & 4 != 0).then(|| frame_bytes(&inp.data, 2 * k + 1, len));
@@ -248,8 +278,7 @@ fn run<const R: usize, const L: usize, const B: usize>(inp: &Input) {
                 .expect("valid frame")
         };
         check_frame(&det, &s, &frame, off.as_deref(), stride);
-        // The app's rule: any overflow means Stop (and the thesis rule never
-        // panics on what the kernel kept).
+        check_verdict(&steering.decide(det.profile(), &s, &cfg), &s, &cfg);
         let _ = laserline_kernel::decide::thesis(det.blobs(), cfg.width);
     }
 }
