@@ -2,6 +2,7 @@
 //!
 //! Parsing, I/O and hardware only; every decision is made by the kernel.
 
+mod calibrate;
 mod frames;
 mod options;
 mod replay;
@@ -23,12 +24,16 @@ enum Command {
     /// Run the detector on image files or folders (PNG, JPEG, PPM/PGM), one
     /// JSON line per frame on stdout.
     Replay(replay::ReplayArgs),
+    /// Fit the range model to a calibration record, or find the stripe on
+    /// clear-floor frames.
+    Calibrate(calibrate::CalibrateArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Replay(a) => replay::run(a),
+        Command::Calibrate(a) => calibrate::run(a),
     };
     match result {
         Ok(code) => code,

@@ -32,6 +32,10 @@ pub struct DetectArgs {
     /// Include the blob list in each JSON line.
     #[arg(long)]
     pub blobs: bool,
+    /// Ambient (laser-off) reference frame subtracted before scoring; it
+    /// must have the size and format of every frame.
+    #[arg(long)]
+    pub laser_off: Option<std::path::PathBuf>,
 }
 
 /// A fraction pair `A:B` with `0 <= A < B <= 1`.

@@ -3,7 +3,7 @@
 use crate::frames;
 use crate::options::DetectArgs;
 use crate::report::{BlobJson, FrameLine, GapJson};
-use anyhow::Result;
+use anyhow::{Context, Result};
 use clap::Args;
 use laserline_kernel::decide::{Steering, SteeringParams};
 use laserline_kernel::Detector;
@@ -30,6 +30,13 @@ pub struct ReplayArgs {
 pub fn run(a: ReplayArgs) -> Result<ExitCode> {
     a.detect.validate()?;
     let files = frames::expand(&a.paths)?;
+    let off = a
+        .detect
+        .laser_off
+        .as_deref()
+        .map(frames::load)
+        .transpose()
+        .context("--laser-off")?;
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
     let mut failed = 0usize;
@@ -40,7 +47,7 @@ pub fn run(a: ReplayArgs) -> Result<ExitCode> {
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_else(|| path.display().to_string());
-        match process(&a, path, &name, &mut det, &mut steering) {
+        match process(&a, path, &name, off.as_ref(), &mut det, &mut steering) {
             Ok(line) => {
                 serde_json::to_writer(&mut out, &line)?;
                 out.write_all(b"\n")?;
@@ -65,6 +72,7 @@ fn process(
     a: &ReplayArgs,
     path: &std::path::Path,
     name: &str,
+    off: Option<&frames::Frame>,
     det: &mut Slot,
     steering: &mut AppSteering,
 ) -> Result<FrameLine> {
@@ -82,9 +90,21 @@ fn process(
         unreachable!()
     };
     let t0 = Instant::now();
-    let summary = d
-        .process_frame(&frame.data, frame.stride(), true)
-        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    let summary = match off {
+        Some(o) if (o.width, o.height, o.format) != key => anyhow::bail!(
+            "{}: {}x{} {:?}, but the --laser-off frame is {}x{} {:?}",
+            path.display(),
+            key.0,
+            key.1,
+            key.2,
+            o.width,
+            o.height,
+            o.format
+        ),
+        Some(o) => d.process_frame_minus(&frame.data, &o.data, frame.stride(), true),
+        None => d.process_frame(&frame.data, frame.stride(), true),
+    }
+    .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     let kernel_us = t0.elapsed().as_secs_f64() * 1e6;
     let cfg = *d.config();
     let verdict = steering.decide(d.profile(), &summary, &cfg);

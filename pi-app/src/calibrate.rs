@@ -1,0 +1,429 @@
+//! `laserline calibrate range` and `laserline calibrate stripe`.
+//!
+//! `range` fits the paper's rangefinder model to a calibration record (the
+//! YAML format of `../shared/data/real/on-off-pairs/calibrate.yml`) and
+//! prints the fit with every residual. `stripe` finds the laser's band and
+//! the per-column floor row on clear-floor frames.
+
+use crate::frames;
+use crate::options::{parse_channel, parse_fractions, parse_threshold};
+use crate::replay::AppDetector;
+use anyhow::{bail, Context, Result};
+use clap::{Args, Subcommand, ValueEnum};
+use laserline_kernel::range::{self, LaserSide, RangeFit, RangeSample};
+use laserline_kernel::{Config, Span};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// Fits of the range model and the stripe, from recorded data.
+#[derive(Args, Debug)]
+pub struct CalibrateArgs {
+    #[command(subcommand)]
+    pub what: CalibrateCommand,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum CalibrateCommand {
+    /// Fit rpc and ro of D = h / tan(pfc·rpc + ro) to a calibration record
+    /// (YAML: per-column `readings`, `distances` by column, `h`,
+    /// `image_width`, `image_height`) and print the fit as JSON.
+    Range(RangeArgs),
+    /// Find the laser's row band and the per-column floor row on clear-floor
+    /// frames, and print the stripe to use as JSON.
+    Stripe(StripeArgs),
+}
+
+/// How `calibrate range` fits the two parameters.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Method {
+    /// Minimise the worst relative distance error.
+    Minimax,
+    /// The paper's least squares on the angle atan(h/D).
+    Angle,
+}
+
+impl Method {
+    fn as_str(self) -> &'static str {
+        match self {
+            Method::Minimax => "minimax",
+            Method::Angle => "angle",
+        }
+    }
+}
+
+/// Which side of the camera the laser is on.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SideArg {
+    /// From the record: the side of the centre row the measured readings are on.
+    Auto,
+    /// Laser above the camera: pfc = centre row − reading.
+    Above,
+    /// Laser below the camera: pfc = reading − centre row.
+    Below,
+}
+
+#[derive(Args, Debug)]
+pub struct RangeArgs {
+    /// The calibration record (YAML).
+    #[arg(long)]
+    pub readings: PathBuf,
+    /// Fit: `minimax` (worst relative distance error) or `angle` (the
+    /// paper's least squares on the angle).
+    #[arg(long, value_enum, default_value = "minimax")]
+    pub method: Method,
+    /// Which side of the camera the laser is on.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub side: SideArg,
+}
+
+/// The record as written by the source project's calibration tool.
+#[derive(Deserialize, Debug)]
+struct Record {
+    /// Laser row in each column, −1 (any negative) = none.
+    readings: Vec<f64>,
+    /// Measured distance (mm) by column.
+    distances: BTreeMap<i64, f64>,
+    /// Laser–camera baseline (mm).
+    h: f64,
+    image_width: u32,
+    image_height: u32,
+}
+
+/// A record checked and turned into samples.
+#[derive(Debug)]
+pub struct Calibration {
+    pub h: f64,
+    pub columns: Vec<u32>,
+    pub samples: Vec<RangeSample>,
+}
+
+#[derive(Serialize, Debug)]
+pub struct ResidualJson {
+    pub column: u32,
+    pub distance: f64,
+    pub predicted: Option<f64>,
+    pub rel_error: Option<f64>,
+}
+
+#[derive(Serialize, Debug)]
+pub struct RangeJson {
+    pub rpc: f64,
+    pub ro: f64,
+    pub h: f64,
+    pub method: &'static str,
+    pub residuals: Vec<ResidualJson>,
+    pub max_rel_error: Option<f64>,
+}
+
+/// Reads and checks a calibration record; every error names the file and
+/// the field.
+pub fn load_record(path: &Path, side: SideArg) -> Result<Calibration> {
+    let p = path.display();
+    let text = std::fs::read_to_string(path).with_context(|| format!("{p}: cannot read"))?;
+    let r: Record = serde_yaml_ng::from_str(&text).with_context(|| format!("{p}: bad record"))?;
+    if !(r.h.is_finite() && r.h > 0.0) {
+        bail!("{p}: h: {} is not a positive baseline in mm", r.h);
+    }
+    if r.image_width == 0 || r.image_height == 0 {
+        bail!(
+            "{p}: image_width/image_height: {}x{} has no pixels",
+            r.image_width,
+            r.image_height
+        );
+    }
+    if r.readings.len() != r.image_width as usize {
+        bail!(
+            "{p}: readings: {} values, but image_width is {} (one reading per column)",
+            r.readings.len(),
+            r.image_width
+        );
+    }
+    if let Some((i, v)) = r
+        .readings
+        .iter()
+        .enumerate()
+        .find(|(_, v)| !v.is_finite() || **v >= r.image_height as f64)
+    {
+        bail!(
+            "{p}: readings[{i}]: {v} is not a row of a {}-row image (or -1 for none)",
+            r.image_height
+        );
+    }
+    if r.distances.len() < range::MIN_SAMPLES {
+        bail!(
+            "{p}: distances: {} measured columns, at least {} needed",
+            r.distances.len(),
+            range::MIN_SAMPLES
+        );
+    }
+    let centre_row = r.image_height as f64 / 2.0;
+    let mut columns = Vec::new();
+    let mut rows = Vec::new();
+    let mut dists = Vec::new();
+    for (&col, &d) in &r.distances {
+        if col < 0 || col >= r.image_width as i64 {
+            bail!(
+                "{p}: distances: column {col} is outside the image (image_width {})",
+                r.image_width
+            );
+        }
+        if !(d.is_finite() && d > 0.0) {
+            bail!("{p}: distances[{col}]: {d} is not a positive distance in mm");
+        }
+        let row = r.readings[col as usize];
+        if row < 0.0 {
+            bail!(
+                "{p}: distances[{col}]: the column has no laser reading (readings[{col}] = {row})"
+            );
+        }
+        columns.push(col as u32);
+        rows.push(row);
+        dists.push(d);
+    }
+    let side = match side {
+        SideArg::Above => LaserSide::Above,
+        SideArg::Below => LaserSide::Below,
+        SideArg::Auto => {
+            if rows.iter().all(|&r| r < centre_row) {
+                LaserSide::Above
+            } else if rows.iter().all(|&r| r > centre_row) {
+                LaserSide::Below
+            } else {
+                bail!(
+                    "{p}: readings: the measured columns' rows lie on both sides of (or on) the centre row {centre_row}; pass --side above|below"
+                );
+            }
+        }
+    };
+    let samples = rows
+        .iter()
+        .zip(&dists)
+        .map(|(&row, &distance)| RangeSample {
+            pfc: match side {
+                LaserSide::Above => centre_row - row,
+                LaserSide::Below => row - centre_row,
+            },
+            distance,
+        })
+        .collect();
+    Ok(Calibration {
+        h: r.h,
+        columns,
+        samples,
+    })
+}
+
+/// Fits a checked record.
+pub fn fit(cal: &Calibration, method: Method) -> Result<RangeJson> {
+    let f: RangeFit = match method {
+        Method::Minimax => range::fit_minimax(cal.h, &cal.samples),
+        Method::Angle => range::fit_angle(cal.h, &cal.samples),
+    }
+    .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let residuals: Vec<ResidualJson> = cal
+        .columns
+        .iter()
+        .zip(&cal.samples)
+        .map(|(&column, s)| {
+            let r = f.residual(cal.h, s);
+            ResidualJson {
+                column,
+                distance: s.distance,
+                predicted: r.predicted,
+                rel_error: r.rel_error,
+            }
+        })
+        .collect();
+    let max = f.max_rel_error(cal.h, &cal.samples);
+    Ok(RangeJson {
+        rpc: f.rpc,
+        ro: f.ro,
+        h: cal.h,
+        method: method.as_str(),
+        residuals,
+        max_rel_error: max.is_finite().then_some(max),
+    })
+}
+
+fn run_range(a: RangeArgs) -> Result<ExitCode> {
+    let cal = load_record(&a.readings, a.side)?;
+    let out = fit(&cal, a.method).with_context(|| format!("{}", a.readings.display()))?;
+    println!("{}", serde_json::to_string(&out)?);
+    Ok(ExitCode::SUCCESS)
+}
+
+#[derive(Args, Debug)]
+pub struct StripeArgs {
+    /// Clear-floor frames (files or folders).
+    #[arg(required = true)]
+    pub paths: Vec<PathBuf>,
+    /// Rows searched for the line, as fractions of the height `A:B`.
+    #[arg(long, default_value = "0:1")]
+    pub search: String,
+    /// Rows added above and below the line's band, as a fraction of the
+    /// height, so that obstacles and holes that move the line stay inside.
+    #[arg(long, default_value_t = 0.05)]
+    pub margin: f64,
+    /// Laser score: red, redness, luma or cr.
+    #[arg(long, default_value = "redness")]
+    pub channel: String,
+    /// Score threshold (a pixel is laser when its score is greater), or `auto`.
+    #[arg(long, default_value = "auto")]
+    pub threshold: String,
+    /// Ambient (laser-off) frame subtracted before scoring.
+    #[arg(long)]
+    pub laser_off: Option<PathBuf>,
+}
+
+#[derive(Serialize, Debug)]
+pub struct StripeJson {
+    pub frames: usize,
+    pub width: u32,
+    pub height: u32,
+    /// Rows `[top, bottom)` to use.
+    pub stripe: [u32; 2],
+    /// The same as the `--stripe A:B` flag wants.
+    pub stripe_fractions: String,
+    /// Median floor row over the columns that have one.
+    pub floor_row: f32,
+    /// Per-column floor row (median over frames), `null` where the line was
+    /// seen in fewer than half of the frames.
+    pub floor_rows: Vec<Option<f32>>,
+    /// Fraction of columns with a floor row.
+    pub coverage: f32,
+}
+
+fn median(v: &mut [f32]) -> Option<f32> {
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f32::total_cmp);
+    let n = v.len();
+    Some(if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    })
+}
+
+/// Finds the stripe and floor rows on clear-floor frames.
+pub fn stripe(a: &StripeArgs) -> Result<StripeJson> {
+    let (s0, s1) = parse_fractions("search", &a.search)?;
+    let channel = parse_channel(&a.channel)?;
+    let threshold = parse_threshold(&a.threshold)?;
+    if !(a.margin.is_finite() && (0.0..=1.0).contains(&a.margin)) {
+        bail!("--margin {}: must be a fraction in [0, 1]", a.margin);
+    }
+    let files = frames::expand(&a.paths)?;
+    if files.is_empty() {
+        bail!("no image files in {:?}", a.paths);
+    }
+    let off = a
+        .laser_off
+        .as_deref()
+        .map(frames::load)
+        .transpose()
+        .context("--laser-off")?;
+    let mut size: Option<(u32, u32, laserline_kernel::PixelFormat)> = None;
+    let mut det: Option<Box<AppDetector>> = None;
+    let mut rows: Vec<Vec<f32>> = Vec::new();
+    for path in &files {
+        let p = path.display();
+        let frame = frames::load(path)?;
+        let key = (frame.width, frame.height, frame.format);
+        match size {
+            None => {
+                let w = u16::try_from(frame.width).context("width too large")?;
+                let h = u16::try_from(frame.height).context("height too large")?;
+                let mut cfg = Config::new(w, h, frame.format);
+                cfg.stripe = Span::from_fractions(s0, s1, h).context("--search: empty")?;
+                cfg.corridor = Span::new(0, w);
+                cfg.channel = channel;
+                cfg.threshold = threshold;
+                det = Some(Box::new(
+                    AppDetector::new(cfg).map_err(|e| anyhow::anyhow!("{p}: {e}"))?,
+                ));
+                size = Some(key);
+                rows = vec![Vec::new(); frame.width as usize];
+            }
+            Some(k) if k != key => bail!(
+                "{p}: {}x{} {:?}, but the first frame is {}x{} {:?}",
+                frame.width,
+                frame.height,
+                frame.format,
+                k.0,
+                k.1,
+                k.2
+            ),
+            _ => {}
+        }
+        let d = det.as_mut().expect("detector made with the first frame");
+        match &off {
+            Some(o) => {
+                if (o.width, o.height, o.format) != key {
+                    bail!(
+                        "--laser-off: {}x{} {:?} does not match {p} ({}x{} {:?})",
+                        o.width,
+                        o.height,
+                        o.format,
+                        key.0,
+                        key.1,
+                        key.2
+                    );
+                }
+                d.process_frame_minus(&frame.data, &o.data, frame.stride(), true)
+            }
+            None => d.process_frame(&frame.data, frame.stride(), true),
+        }
+        .map_err(|e| anyhow::anyhow!("{p}: {e}"))?;
+        for (x, pt) in d.profile().iter() {
+            if let Some(pt) = pt {
+                rows[x as usize].push(pt.row);
+            }
+        }
+    }
+    let (width, height, _) = size.expect("at least one frame");
+    let n = files.len();
+    let floor_rows: Vec<Option<f32>> = rows
+        .iter_mut()
+        .map(|v| if v.len() * 2 >= n { median(v) } else { None })
+        .collect();
+    let mut present: Vec<f32> = floor_rows.iter().flatten().copied().collect();
+    if present.is_empty() {
+        bail!("no laser line found in any column of {n} frame(s)");
+    }
+    let coverage = present.len() as f32 / width as f32;
+    let floor_row = median(&mut present.clone()).unwrap_or(0.0);
+    present.sort_by(f32::total_cmp);
+    // The band of the line, robust to a few stray columns: 2nd to 98th
+    // percentile of the floor rows.
+    let q = |f: f64| present[((present.len() - 1) as f64 * f).round() as usize];
+    let margin = a.margin * height as f64;
+    let top = ((q(0.02) as f64 - margin).floor().max(0.0)) as u32;
+    let bottom = ((q(0.98) as f64 + 1.0 + margin).ceil().min(height as f64)) as u32;
+    let bottom = bottom.max(top + 1).min(height);
+    let frac = |r: u32| r as f64 / height as f64;
+    Ok(StripeJson {
+        frames: n,
+        width,
+        height,
+        stripe: [top, bottom],
+        stripe_fractions: format!("{:.4}:{:.4}", frac(top), frac(bottom)),
+        floor_row,
+        floor_rows,
+        coverage,
+    })
+}
+
+pub fn run(a: CalibrateArgs) -> Result<ExitCode> {
+    match a.what {
+        CalibrateCommand::Range(r) => run_range(r),
+        CalibrateCommand::Stripe(s) => {
+            let out = stripe(&s)?;
+            println!("{}", serde_json::to_string(&out)?);
+            Ok(ExitCode::SUCCESS)
+        }
+    }
+}
