@@ -1,0 +1,213 @@
+//! `laserline calibrate range|stripe` and `replay --laser-off` through the
+//! binary: the real calibration record read as is, the JSON contract of
+//! `../shared/DESIGN.md` §4, and errors that name the file and field.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn shared() -> PathBuf {
+    let repo = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    let beside = repo.join("../shared");
+    if beside.join("data/real").is_dir() {
+        return beside;
+    }
+    PathBuf::from(std::env::var_os("LASERLINE_SHARED").unwrap_or_else(|| {
+        panic!(
+            "shared data not found at {} and LASERLINE_SHARED is not set",
+            beside.display()
+        )
+    }))
+}
+
+fn pairs() -> PathBuf {
+    shared().join("data/real/on-off-pairs")
+}
+
+fn laserline(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_laserline"))
+        .args(args)
+        .output()
+        .expect("run laserline")
+}
+
+fn json(o: &Output) -> serde_json::Value {
+    assert!(
+        o.status.success(),
+        "exit {:?}: {}",
+        o.status,
+        String::from_utf8_lossy(&o.stderr)
+    );
+    serde_json::from_slice(&o.stdout).expect("one JSON object")
+}
+
+fn record() -> String {
+    pairs().join("calibrate.yml").display().to_string()
+}
+
+#[test]
+fn angle_method_reproduces_the_source_fit() {
+    let v = json(&laserline(&[
+        "calibrate",
+        "range",
+        "--readings",
+        &record(),
+        "--method",
+        "angle",
+    ]));
+    let (rpc, ro) = (v["rpc"].as_f64().unwrap(), v["ro"].as_f64().unwrap());
+    assert!((rpc - 0.0032974349).abs() <= 5e-7 * 0.0032974349, "{rpc}");
+    assert!((ro + 0.0049493038).abs() <= 5e-7 * 0.0049493038, "{ro}");
+    assert_eq!(v["method"], "angle");
+    assert_eq!(v["h"], 22.5);
+    let max = v["max_rel_error"].as_f64().unwrap();
+    assert!(max > 0.10 && max < 0.12, "{max}");
+}
+
+#[test]
+fn default_method_is_minimax_and_reports_every_residual() {
+    let v = json(&laserline(&["calibrate", "range", "--readings", &record()]));
+    assert_eq!(v["method"], "minimax");
+    let keys: Vec<&str> = v.as_object().unwrap().keys().map(|k| k.as_str()).collect();
+    let mut want = vec!["h", "max_rel_error", "method", "residuals", "ro", "rpc"];
+    want.sort();
+    let mut got = keys.clone();
+    got.sort();
+    assert_eq!(got, want);
+    let res = v["residuals"].as_array().unwrap();
+    let cols: Vec<u64> = res.iter().map(|r| r["column"].as_u64().unwrap()).collect();
+    assert_eq!(cols, [14, 66, 179, 249, 313, 319]);
+    let mut worst: f64 = 0.0;
+    for r in res {
+        let (d, p, e) = (
+            r["distance"].as_f64().unwrap(),
+            r["predicted"].as_f64().unwrap(),
+            r["rel_error"].as_f64().unwrap(),
+        );
+        assert!(((p - d) / d - e).abs() < 1e-9);
+        worst = worst.max(e.abs());
+    }
+    let max = v["max_rel_error"].as_f64().unwrap();
+    assert!((worst - max).abs() < 1e-12);
+    assert!(max <= 0.025, "{max}");
+}
+
+fn fails_naming(args: &[&str], words: &[&str]) {
+    let o = laserline(args);
+    assert!(!o.status.success(), "{args:?} should fail");
+    let err = String::from_utf8_lossy(&o.stderr);
+    for w in words {
+        assert!(err.contains(w), "{args:?}: {err:?} does not name {w:?}");
+    }
+    assert!(o.stdout.is_empty(), "no JSON on failure");
+}
+
+#[test]
+fn bad_records_are_refused_with_file_and_field() {
+    let dir = std::env::temp_dir().join(format!("laserline-cal-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let write = |name: &str, text: &str| {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p.display().to_string()
+    };
+    let missing = dir.join("nope.yml").display().to_string();
+    fails_naming(
+        &["calibrate", "range", "--readings", &missing],
+        &["nope.yml"],
+    );
+    let bad = write("bad.yml", "readings: [1, 2\n");
+    fails_naming(&["calibrate", "range", "--readings", &bad], &["bad.yml"]);
+    let few = write(
+        "few.yml",
+        "readings: [10, 20, 30]\ndistances: {0: 100, 1: 200}\nh: 22.5\nimage_width: 3\nimage_height: 100\n",
+    );
+    fails_naming(
+        &["calibrate", "range", "--readings", &few],
+        &["few.yml", "distances", "at least 3"],
+    );
+    let sizes = write(
+        "sizes.yml",
+        "readings: [10, 20, 30]\ndistances: {0: 100, 1: 200, 2: 300}\nh: 22.5\nimage_width: 4\nimage_height: 100\n",
+    );
+    fails_naming(
+        &["calibrate", "range", "--readings", &sizes],
+        &["sizes.yml", "readings", "image_width"],
+    );
+    let outside = write(
+        "outside.yml",
+        "readings: [10, 20, 30]\ndistances: {0: 100, 1: 200, 7: 300}\nh: 22.5\nimage_width: 3\nimage_height: 100\n",
+    );
+    fails_naming(
+        &["calibrate", "range", "--readings", &outside],
+        &["outside.yml", "distances", "column 7"],
+    );
+    let none = write(
+        "none.yml",
+        "readings: [10, -1, 30]\ndistances: {0: 100, 1: 200, 2: 300}\nh: 22.5\nimage_width: 3\nimage_height: 100\n",
+    );
+    fails_naming(
+        &["calibrate", "range", "--readings", &none],
+        &["none.yml", "readings[1]"],
+    );
+    let noh = write(
+        "noh.yml",
+        "readings: [10, 20, 30]\ndistances: {0: 100, 1: 200, 2: 300}\nimage_width: 3\nimage_height: 100\n",
+    );
+    fails_naming(
+        &["calibrate", "range", "--readings", &noh],
+        &["noh.yml", "h"],
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn replay_with_laser_off_finds_the_line_in_a_pair() {
+    let d = pairs();
+    let (on, off) = (d.join("sample4-b.jpg"), d.join("sample4-a.jpg"));
+    let args = [
+        "replay",
+        "--channel",
+        "red",
+        "--stripe",
+        "0.0:0.5",
+        "--laser-off",
+        off.to_str().unwrap(),
+        on.to_str().unwrap(),
+    ];
+    let v = json(&laserline(&args));
+    assert!(v["line_coverage"].as_f64().unwrap() > 0.5, "{v}");
+    // A laser-off frame of another size is an error naming the frame.
+    let wrong = shared().join("data/real/floor-blocks/img0002.jpg");
+    let o = laserline(&[
+        "replay",
+        "--laser-off",
+        wrong.to_str().unwrap(),
+        on.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("sample4-b.jpg"));
+}
+
+#[test]
+fn stripe_on_clear_floor_frames() {
+    // The last frames of the floor-blocks drive show a clear floor with the
+    // line near rows 255-285.
+    let dir = shared().join("data/real/floor-blocks");
+    let files: Vec<String> = (80..=86)
+        .map(|i| dir.join(format!("img{i:04}.jpg")).display().to_string())
+        .collect();
+    let mut args = vec!["calibrate", "stripe"];
+    args.extend(files.iter().map(|s| s.as_str()));
+    let v = json(&laserline(&args));
+    assert_eq!(v["frames"], 7);
+    let floor = v["floor_row"].as_f64().unwrap();
+    assert!((245.0..=295.0).contains(&floor), "floor row {floor}");
+    let [top, bottom] = [
+        v["stripe"][0].as_u64().unwrap(),
+        v["stripe"][1].as_u64().unwrap(),
+    ];
+    assert!(top as f64 <= floor && floor < bottom as f64);
+    assert!(bottom - top < 160, "band {top}..{bottom} is not a band");
+    assert_eq!(v["floor_rows"].as_array().unwrap().len(), 640);
+    assert!(v["coverage"].as_f64().unwrap() > 0.5, "{v}");
+}
