@@ -5,6 +5,7 @@
 mod calibrate;
 mod frames;
 mod options;
+mod ranges;
 mod replay;
 mod report;
 

@@ -36,6 +36,8 @@ pub struct DetectArgs {
     /// must have the size and format of every frame.
     #[arg(long)]
     pub laser_off: Option<std::path::PathBuf>,
+    #[command(flatten)]
+    pub range: crate::ranges::RangeArgs,
 }
 
 /// A fraction pair `A:B` with `0 <= A < B <= 1`.

@@ -37,6 +37,7 @@ pub fn run(a: ReplayArgs) -> Result<ExitCode> {
         .map(frames::load)
         .transpose()
         .context("--laser-off")?;
+    let ranger = a.detect.range.load()?;
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
     let mut failed = 0usize;
@@ -47,7 +48,8 @@ pub fn run(a: ReplayArgs) -> Result<ExitCode> {
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_else(|| path.display().to_string());
-        match process(&a, path, &name, off.as_ref(), &mut det, &mut steering) {
+        let extra = (off.as_ref(), ranger.as_ref());
+        match process(&a, path, &name, extra, &mut det, &mut steering) {
             Ok(line) => {
                 serde_json::to_writer(&mut out, &line)?;
                 out.write_all(b"\n")?;
@@ -72,7 +74,7 @@ fn process(
     a: &ReplayArgs,
     path: &std::path::Path,
     name: &str,
-    off: Option<&frames::Frame>,
+    (off, ranger): (Option<&frames::Frame>, Option<&crate::ranges::Ranger>),
     det: &mut Slot,
     steering: &mut AppSteering,
 ) -> Result<FrameLine> {
@@ -109,6 +111,12 @@ fn process(
     let cfg = *d.config();
     let verdict = steering.decide(d.profile(), &summary, &cfg);
     let decision = verdict.decision;
+    let ranges = ranger.map(|r| r.frame(d.profile(), cfg.height));
+    let gap_distance = |row: Option<f32>| {
+        use laserline_kernel::range::Ranging;
+        let r = ranges.as_ref()?;
+        r.model.distance(row?).map(|v| (v * 10.0).round() / 10.0)
+    };
     Ok(FrameLine {
         frame: name.to_string(),
         decision: decision.as_str(),
@@ -129,9 +137,11 @@ fn process(
                 right: g.right,
                 kind: g.kind.as_str(),
                 row: g.row,
-                distance_mm: None,
+                distance_mm: gap_distance(g.row),
             })
             .collect(),
+        ranges_mm: ranges.as_ref().map(|r| r.ranges_mm.clone()),
+        scan: ranges.as_ref().and_then(|r| r.scan.clone()),
         blobs: a
             .detect
             .blobs

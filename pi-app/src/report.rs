@@ -49,6 +49,12 @@ pub struct FrameLine {
     pub line_coverage: f32,
     pub floor_row: Option<[f32; 2]>,
     pub gaps: Vec<GapJson>,
+    /// With `--range`: distance per column, mm, `null` = no reading.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ranges_mm: Option<Vec<Option<f32>>>,
+    /// With `--range --scan`: a ROS LaserScan-like block.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub scan: Option<crate::ranges::ScanJson>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub blobs: Option<Vec<BlobJson>>,
     pub blob_count: u32,

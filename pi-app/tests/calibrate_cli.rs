@@ -211,3 +211,59 @@ fn stripe_on_clear_floor_frames() {
     assert_eq!(v["floor_rows"].as_array().unwrap().len(), 640);
     assert!(v["coverage"].as_f64().unwrap() > 0.5, "{v}");
 }
+
+#[test]
+fn replay_with_a_range_model_prints_millimetres_and_nulls() {
+    let dir = std::env::temp_dir().join(format!("laserline-range-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let fit = laserline(&["calibrate", "range", "--readings", &record()]);
+    assert!(fit.status.success());
+    let model = dir.join("fit.json");
+    std::fs::write(&model, &fit.stdout).unwrap();
+    let d = pairs();
+    let (on, off) = (d.join("sample4-b.jpg"), d.join("sample4-a.jpg"));
+    let v = json(&laserline(&[
+        "replay",
+        "--channel",
+        "red",
+        "--stripe",
+        "0.0:0.5",
+        "--laser-off",
+        off.to_str().unwrap(),
+        "--range",
+        model.to_str().unwrap(),
+        "--scan",
+        on.to_str().unwrap(),
+    ]));
+    let r = v["ranges_mm"].as_array().unwrap();
+    assert_eq!(r.len(), 320);
+    let readings: Vec<f64> = r.iter().filter_map(|x| x.as_f64()).collect();
+    assert!(readings.len() > 160, "{} readings", readings.len());
+    assert!(
+        r.iter().any(|x| x.is_null()),
+        "columns without a line are null"
+    );
+    // No fake readings: every number is a plausible distance (the source
+    // project measured this scene at about 370 mm).
+    assert!(readings.iter().all(|&x| x > 50.0 && x < 10_000.0));
+    let mid = readings[readings.len() / 2];
+    assert!((300.0..450.0).contains(&mid), "{mid}");
+    let s = &v["scan"];
+    assert_eq!(s["ranges"].as_array().unwrap().len(), 320);
+    assert!(s["angle_min"].as_f64().unwrap() < 0.0);
+    assert!(s["angle_increment"].as_f64().unwrap() > 0.0);
+    // Without --range there is no range output.
+    let plain = json(&laserline(&["replay", on.to_str().unwrap()]));
+    assert!(plain.get("ranges_mm").is_none() && plain.get("scan").is_none());
+    // A bad model file names itself.
+    std::fs::write(dir.join("bad.json"), "{\"rpc\": 1}").unwrap();
+    let o = laserline(&[
+        "replay",
+        "--range",
+        dir.join("bad.json").to_str().unwrap(),
+        on.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("bad.json"));
+    std::fs::remove_dir_all(&dir).ok();
+}
