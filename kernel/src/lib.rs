@@ -19,6 +19,9 @@
 //!   no label image is written and finished blobs leave at once.
 //! * [`line`] keeps, per column, the sub-pixel row and strength of the line.
 //! * [`threshold`] picks the threshold from the stripe's own statistics.
+//! * [`range`] turns line rows into distances (the 2010 paper's
+//!   `D = h / tan(pfc·rpc + ro)`, or a laser pitched at the floor), fits the
+//!   model to measured points, and tells obstacles (nearer) from holes.
 //! * [`decide`] turns it into forward / left / right / stop.
 //!
 //! [`Detector`] ties them together and owns every buffer.
