@@ -7,3 +7,4 @@
 
 pub mod frames;
 pub mod options;
+pub mod ranges;

@@ -2,12 +2,13 @@
 //!
 //! Parsing, I/O and hardware only; every decision is made by the kernel.
 
+mod calibrate;
 mod replay;
 mod report;
 
 // Parsers and readers live in the library target (src/lib.rs) so the fuzz
 // targets can reach them; `crate::frames` etc. resolve through this import.
-use laserline::{frames, options};
+use laserline::{frames, options, ranges};
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -25,12 +26,16 @@ enum Command {
     /// Run the detector on image files or folders (PNG, JPEG, PPM/PGM), one
     /// JSON line per frame on stdout.
     Replay(replay::ReplayArgs),
+    /// Fit the range model to a calibration record, or find the stripe on
+    /// clear-floor frames.
+    Calibrate(calibrate::CalibrateArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Replay(a) => replay::run(a),
+        Command::Calibrate(a) => calibrate::run(a),
     };
     match result {
         Ok(code) => code,

@@ -3,7 +3,7 @@
 use crate::frames;
 use crate::options::DetectArgs;
 use crate::report::{BlobJson, FrameLine, GapJson};
-use anyhow::Result;
+use anyhow::{Context, Result};
 use clap::Args;
 use laserline_kernel::band::BandFinder;
 use laserline_kernel::decide::Steering;
@@ -36,6 +36,14 @@ pub fn run(a: ReplayArgs) -> Result<ExitCode> {
     } else {
         None
     };
+    let off = a
+        .detect
+        .laser_off
+        .as_deref()
+        .map(frames::load)
+        .transpose()
+        .context("--laser-off")?;
+    let ranger = a.detect.range.load()?;
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
     let mut failed = 0usize;
@@ -46,7 +54,8 @@ pub fn run(a: ReplayArgs) -> Result<ExitCode> {
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_else(|| path.display().to_string());
-        match process(&a, path, &name, &mut det, &mut steering, band) {
+        let extra = (off.as_ref(), ranger.as_ref());
+        match process(&a, path, &name, extra, &mut det, &mut steering, band) {
             Ok(line) => {
                 serde_json::to_writer(&mut out, &line)?;
                 out.write_all(b"\n")?;
@@ -71,6 +80,7 @@ fn process(
     a: &ReplayArgs,
     path: &std::path::Path,
     name: &str,
+    (off, ranger): (Option<&frames::Frame>, Option<&crate::ranges::Ranger>),
     det: &mut Slot,
     steering: &mut AppSteering,
     band: Option<((u32, u32), Span)>,
@@ -107,9 +117,21 @@ fn process(
         unreachable!()
     };
     let t0 = Instant::now();
-    let summary = d
-        .process_frame(&frame.data, frame.stride(), true)
-        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    let summary = match off {
+        Some(o) if (o.width, o.height, o.format) != key => anyhow::bail!(
+            "{}: {}x{} {:?}, but the --laser-off frame is {}x{} {:?}",
+            path.display(),
+            key.0,
+            key.1,
+            key.2,
+            o.width,
+            o.height,
+            o.format
+        ),
+        Some(o) => d.process_frame_minus(&frame.data, &o.data, frame.stride(), true),
+        None => d.process_frame(&frame.data, frame.stride(), true),
+    }
+    .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     let kernel_us = t0.elapsed().as_secs_f64() * 1e6;
     let cfg = *d.config();
     let verdict = steering.decide(d.profile(), &summary, &cfg);
@@ -120,6 +142,12 @@ fn process(
         }
     } else {
         verdict.decision
+    };
+    let ranges = ranger.map(|r| r.frame(d.profile(), cfg.height));
+    let gap_distance = |row: Option<f32>| {
+        use laserline_kernel::range::Ranging;
+        let r = ranges.as_ref()?;
+        r.model.distance(row?).map(|v| (v * 10.0).round() / 10.0)
     };
     Ok(FrameLine {
         frame: name.to_string(),
@@ -141,9 +169,11 @@ fn process(
                 right: g.right,
                 kind: g.kind.as_str(),
                 row: g.row,
-                distance_mm: None,
+                distance_mm: gap_distance(g.row),
             })
             .collect(),
+        ranges_mm: ranges.as_ref().map(|r| r.ranges_mm.clone()),
+        scan: ranges.as_ref().and_then(|r| r.scan.clone()),
         blobs: a
             .detect
             .blobs

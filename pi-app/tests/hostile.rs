@@ -250,7 +250,6 @@ fn config_file_with_an_unknown_key() {
 }
 
 #[test]
-#[ignore = "needs `calibrate range` (DESIGN.md §4)"]
 fn calibration_record_with_two_points() {
     let dir = tempfile::tempdir().unwrap();
     let rec = dir.path().join("two.yml");
