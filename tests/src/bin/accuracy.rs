@@ -1,0 +1,145 @@
+//! Accuracy of ours and the thesis on the same random simulated scenes.
+//!
+//! `cargo run --release -p laserline-tests --bin accuracy -- [--scenes N]
+//! [--seed S] [--size WxH] [--json] [--list]`
+//!
+//! Prints one table by light level (false forward over blocked scenes,
+//! false turn over clear scenes, direction accuracy over blocked scenes with
+//! a clearly freer side), then the same by scene feature and ours on YUYV.
+//! `--json` prints one JSON object instead; `--list` adds every scene.
+
+use laserline_tests::accuracy::{by_light, by_tag, format_table, run, Row};
+use std::process::ExitCode;
+use std::time::Instant;
+
+struct Args {
+    scenes: u64,
+    seed: u64,
+    width: u32,
+    height: u32,
+    json: bool,
+    list: bool,
+}
+
+const USAGE: &str = "usage: accuracy [--scenes N] [--seed S] [--size WxH] [--json] [--list]";
+
+fn parse() -> Result<Args, String> {
+    let mut a = Args {
+        scenes: 600,
+        seed: 1,
+        width: 640,
+        height: 480,
+        json: false,
+        list: false,
+    };
+    let mut it = std::env::args().skip(1);
+    while let Some(arg) = it.next() {
+        let mut value = |name: &str| it.next().ok_or(format!("{name} needs a value; {USAGE}"));
+        match arg.as_str() {
+            "--scenes" => {
+                let v = value("--scenes")?;
+                a.scenes = v
+                    .parse()
+                    .ok()
+                    .filter(|&n| n > 0)
+                    .ok_or(format!("--scenes {v:?}: expected a positive integer"))?;
+            }
+            "--seed" => {
+                let v = value("--seed")?;
+                a.seed = v
+                    .parse()
+                    .map_err(|_| format!("--seed {v:?}: expected an integer"))?;
+            }
+            "--size" => {
+                let v = value("--size")?;
+                let p = v
+                    .split_once('x')
+                    .and_then(|(w, h)| Some((w.parse::<u32>().ok()?, h.parse::<u32>().ok()?)));
+                match p {
+                    Some((w, h)) if (32..=1024).contains(&w) && (32..=4096).contains(&h) => {
+                        (a.width, a.height) = (w, h)
+                    }
+                    _ => return Err(format!("--size {v:?}: expected WxH, 32 <= W <= 1024")),
+                }
+            }
+            "--json" => a.json = true,
+            "--list" => a.list = true,
+            "-h" | "--help" => return Err(USAGE.to_string()),
+            other => return Err(format!("unknown argument {other:?}; {USAGE}")),
+        }
+    }
+    Ok(a)
+}
+
+fn yuyv_line(r: &Row) -> String {
+    let t = &r.ours_yuyv;
+    format!(
+        "ours on YUYV ({} scenes): false forward {}/{}, false turn {}/{}, direction {}/{}",
+        r.scenes,
+        t.false_forward,
+        t.blocked,
+        t.false_turn,
+        t.free,
+        t.direction_right,
+        t.direction_scenes
+    )
+}
+
+fn main() -> ExitCode {
+    let a = match parse() {
+        Ok(a) => a,
+        Err(e) => {
+            eprintln!("accuracy: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let t0 = Instant::now();
+    let outcomes = run(a.seed, a.scenes, a.width, a.height);
+    let secs = t0.elapsed().as_secs_f64();
+    let light = by_light(&outcomes);
+    let tags = by_tag(&outcomes);
+    if a.json {
+        let mut j = serde_json::json!({
+            "seed": a.seed,
+            "scenes": a.scenes,
+            "width": a.width,
+            "height": a.height,
+            "by_light": light,
+            "by_tag": tags,
+            "seconds": secs,
+        });
+        if a.list {
+            j["outcomes"] = serde_json::to_value(&outcomes).unwrap_or_default();
+        }
+        println!("{j}");
+        return ExitCode::SUCCESS;
+    }
+    println!(
+        "laserline accuracy: {} simulated scenes, seed {}, {}x{} ({:.1} s)\n",
+        a.scenes, a.seed, a.width, a.height, secs
+    );
+    print!("{}", format_table(&light));
+    println!("\nby scene feature (a scene may have several):");
+    print!("{}", format_table(&tags));
+    if let Some(total) = light.last() {
+        println!("\n{}", yuyv_line(total));
+    }
+    if a.list {
+        println!();
+        for o in &outcomes {
+            let mark = |d: laserline_kernel::Decision| if d == o.expected { ' ' } else { '*' };
+            println!(
+                "{:>5} {:<7} expected {:<8} ours {:<8}{} thesis {:<8}{} {}",
+                o.index,
+                o.light,
+                o.expected.as_str(),
+                o.ours.as_str(),
+                mark(o.ours),
+                o.thesis.as_str(),
+                mark(o.thesis),
+                o.label
+            );
+        }
+    }
+    ExitCode::SUCCESS
+}

@@ -1,0 +1,174 @@
+//! The two pipelines the accuracy suites compare, on the same frames.
+//!
+//! * [`thesis_decision`]: the 2022 thesis as its listing has it — red
+//!   channel, fixed threshold 80, stripe rows 70 %..90 % of the height,
+//!   8-connected components, blobs kept when `100 < area < 0.1 × stripe
+//!   area` (strictly), then [`decide::thesis`] (sum of line widths left and
+//!   right of the centre, turn when more than 30 % of the width is missing).
+//! * [`product_decision`]: the product — the detector with its defaults
+//!   (redness, automatic threshold, same stripe) and
+//!   [`decide::Steering`], configured for the robot's build (corridor, and
+//!   whether an obstacle moves the line up or down the image).
+
+use crate::sim::{Frame, Scene};
+use laserline_kernel::decide::{self, Decision, Reason, Steering, SteeringParams, Verdict};
+use laserline_kernel::{Channel, Config, Connectivity, Detector, PixelFormat, Span, Threshold};
+
+/// The detector the simulator suites use: frames up to 1024 columns, every
+/// capacity at its worst case (`R = W/2`, `L = 2R`), room for 1024 blobs.
+pub type SimDetector = Detector<1024, 512, 1024, 1024>;
+
+/// The steering rule for up to 1024 columns.
+pub type SimSteering = Steering<1024>;
+
+/// The largest `max_area_fraction` whose inclusive bound keeps only areas
+/// strictly below `fraction × stripe area` (the thesis's `area < 0.1 · A`).
+pub fn strict_fraction(fraction: f64, stripe_area: u32) -> f32 {
+    let limit = fraction * stripe_area as f64;
+    // Largest integer area strictly below the limit.
+    let keep = (limit.ceil() as u32).saturating_sub(1).max(1);
+    (((keep as f64) + 0.5) / stripe_area as f64) as f32
+}
+
+/// The thesis's detector configuration for a frame.
+pub fn thesis_config(frame: &Frame) -> Config {
+    let (w, h) = (frame.width as u16, frame.height as u16);
+    let mut c = Config::new(w, h, frame.format);
+    c.channel = Channel::Red;
+    c.threshold = Threshold::Fixed(80);
+    c.stripe = Span::from_fractions(0.7, 0.9, h).unwrap_or(Span::new(0, h));
+    c.connectivity = Connectivity::Eight;
+    c.min_area = 101;
+    c.max_area_fraction = strict_fraction(0.1, c.stripe_area());
+    c
+}
+
+/// The thesis's decision on one frame. A frame the detector cannot take
+/// (wrong size) is `Stop`.
+pub fn thesis_decision(frame: &Frame) -> Decision {
+    let cfg = thesis_config(frame);
+    let Ok(det) = SimDetector::new(cfg) else {
+        return Decision::Stop;
+    };
+    let mut det = Box::new(det);
+    match det.process_frame(&frame.data, frame.stride(), false) {
+        Ok(_) => decide::thesis(det.blobs(), cfg.width).0,
+        Err(_) => Decision::Stop,
+    }
+}
+
+/// The product pipeline's state: detector and steering for a robot build.
+pub struct Product {
+    params: SteeringParams,
+    corridor: (f32, f32),
+    detector: Option<(Box<SimDetector>, (u32, u32, PixelFormat))>,
+    steering: Box<SimSteering>,
+}
+
+impl Product {
+    /// A product pipeline with steering `params` and the corridor as
+    /// fractions of the width.
+    pub fn new(params: SteeringParams, corridor: (f32, f32)) -> Product {
+        Product {
+            params,
+            corridor,
+            detector: None,
+            steering: Box::new(SimSteering::new(params)),
+        }
+    }
+
+    /// Configured for the robot of `scene`, as its owner would set it up:
+    /// the corridor its body covers, and the build (a camera above the laser
+    /// sees obstacles lower in the image, below it higher). Independent
+    /// frames: no hysteresis.
+    pub fn for_scene(scene: &Scene) -> Product {
+        let params = SteeringParams {
+            nearer_is_up: scene.rig.camera_height < scene.rig.laser_height,
+            hysteresis: None,
+            ..SteeringParams::default()
+        };
+        Product::new(params, (scene.corridor.0 as f32, scene.corridor.1 as f32))
+    }
+
+    /// The steering parameters in force.
+    pub fn params(&self) -> &SteeringParams {
+        &self.params
+    }
+
+    fn config(&self, frame: &Frame) -> Option<Config> {
+        let (w, h) = (
+            u16::try_from(frame.width).ok()?,
+            u16::try_from(frame.height).ok()?,
+        );
+        let mut c = Config::new(w, h, frame.format);
+        c.corridor = Span::from_fractions(self.corridor.0, self.corridor.1, w)?;
+        Some(c)
+    }
+}
+
+fn fault() -> Verdict {
+    Verdict {
+        decision: Decision::Stop,
+        reason: Reason::NoLine,
+        corridor_blocked: true,
+        line_coverage: 0.0,
+        free_left: 0.0,
+        free_right: 0.0,
+        floor: None,
+        gaps: heapless::Vec::new(),
+    }
+}
+
+/// The product's verdict on one frame (frames are independent: the
+/// automatic threshold is primed from the frame itself). Any fault is
+/// `Stop`.
+pub fn product_decision(frame: &Frame, state: &mut Product) -> Verdict {
+    let key = (frame.width, frame.height, frame.format);
+    if state.detector.as_ref().map(|d| d.1) != Some(key) {
+        let Some(cfg) = state.config(frame) else {
+            return fault();
+        };
+        let Ok(d) = SimDetector::new(cfg) else {
+            return fault();
+        };
+        state.detector = Some((Box::new(d), key));
+    }
+    let Some((det, _)) = state.detector.as_mut() else {
+        return fault();
+    };
+    let Ok(summary) = det.process_frame(&frame.data, frame.stride(), true) else {
+        return fault();
+    };
+    let cfg = *det.config();
+    state.steering.decide(det.profile(), &summary, &cfg)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn strict_fraction_keeps_only_areas_below_the_limit() {
+        // (width, height) → stripe area → the largest area kept must be the
+        // largest integer strictly below 0.1 × stripe area.
+        for (w, h) in [
+            (640u16, 480u16),
+            (320, 240),
+            (1024, 768),
+            (100, 10),
+            (33, 7),
+        ] {
+            let mut c = Config::new(w, h, laserline_kernel::PixelFormat::Rgb24);
+            c.max_area_fraction = strict_fraction(0.1, c.stripe_area());
+            let limit = 0.1 * c.stripe_area() as f64;
+            let max = c.area_filter().max_area as f64;
+            assert!(
+                max < limit && max + 1.0 >= limit,
+                "{w}x{h}: {max} vs {limit}"
+            );
+        }
+        let mut c = Config::new(640, 480, laserline_kernel::PixelFormat::Rgb24);
+        c.max_area_fraction = strict_fraction(0.1, c.stripe_area());
+        assert_eq!(c.area_filter().max_area, 6143);
+    }
+}
