@@ -257,7 +257,28 @@ pub fn format_table(rows: &[Row]) -> String {
     s
 }
 
-/// Runs `n` scenes of suite `seed`.
+/// Runs `n` scenes of suite `seed`, on up to four threads (every scene is
+/// independent, so the result does not depend on the thread count).
 pub fn run(seed: u64, n: u64, width: u32, height: u32) -> Vec<Outcome> {
-    (0..n).map(|i| run_scene(seed, i, width, height)).collect()
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |t| t.get())
+        .clamp(1, 4) as u64;
+    let mut out: Vec<Outcome> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..threads)
+            .map(|t| {
+                s.spawn(move || {
+                    (t..n)
+                        .step_by(threads as usize)
+                        .map(|i| run_scene(seed, i, width, height))
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().unwrap_or_default())
+            .collect()
+    });
+    out.sort_by_key(|o| o.index);
+    out
 }

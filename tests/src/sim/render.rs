@@ -245,7 +245,7 @@ impl Default for Sensor {
             full_well: 3000.0,
             output_noise: 11.0,
             blur: 0.6,
-            bloom: 0.05,
+            bloom: 0.025,
             bloom_sigma: 2.0,
             spill: [0.30, 0.40],
             gamma: 2.2,

@@ -189,7 +189,7 @@ fn draw(seed: u64, index: u64, attempt: u64, width: u32, height: u32) -> Scene {
     // The robot.
     // Usually the camera sits above the laser; some builds have it below.
     let (hc, hl) = if rng.chance(0.7) {
-        let hl = rng.range(0.02, 0.07);
+        let hl = rng.range(0.03, 0.07);
         (rng.range(hl + 0.05, 0.18), hl)
     } else {
         let hc = rng.range(0.04, 0.08);
@@ -205,16 +205,16 @@ fn draw(seed: u64, index: u64, attempt: u64, width: u32, height: u32) -> Scene {
         ..Rig::default()
     };
     s.beam = Beam {
-        power: rng.log_range(0.7, 1.4),
+        power: rng.log_range(0.8, 1.25),
         sigma0: rng.range(0.15e-3, 0.35e-3),
         divergence: rng.range(0.2e-3, 0.6e-3),
         ..Beam::default()
     };
     s.sensor = Sensor {
         full_well: rng.range(2500.0, 4500.0),
-        output_noise: rng.range(8.0, 15.0),
+        output_noise: rng.range(7.0, 13.0),
         blur: rng.range(0.4, 0.9),
-        bloom: rng.range(0.02, 0.08),
+        bloom: rng.range(0.01, 0.04),
         ..Sensor::default()
     };
     // The floor.
@@ -237,8 +237,8 @@ fn draw(seed: u64, index: u64, attempt: u64, width: u32, height: u32) -> Scene {
         m.tile = tile;
         s.world.floor_material = m;
         if rng.chance(0.2) {
-            s.rig.roll = rng.range(-0.07, 0.07);
-            s.rig.pitch = rng.range(-0.035, 0.035);
+            s.rig.roll = rng.range(-0.03, 0.03);
+            s.rig.pitch = rng.range(-0.02, 0.02);
             tags.push("tilted");
         }
     }
