@@ -38,20 +38,36 @@ pub struct Outcome {
     /// The thesis on the RGB24 frame.
     #[serde(serialize_with = "dec")]
     pub thesis: Decision,
+    /// Ours with a floor-line prior from a clear-floor calibration frame
+    /// (only when asked for: it renders a second frame per scene).
+    #[serde(serialize_with = "dec_opt")]
+    pub ours_calibrated: Option<Decision>,
+}
+
+fn dec_opt<S: serde::Serializer>(d: &Option<Decision>, s: S) -> Result<S::Ok, S::Error> {
+    match d {
+        Some(d) => s.serialize_str(d.as_str()),
+        None => s.serialize_none(),
+    }
 }
 
 fn dec<S: serde::Serializer>(d: &Decision, s: S) -> Result<S::Ok, S::Error> {
     s.serialize_str(d.as_str())
 }
 
-/// Renders scene `index` of the suite `seed` and runs every pipeline on it.
-pub fn run_scene(seed: u64, index: u64, width: u32, height: u32) -> Outcome {
+/// Renders scene `index` of the suite `seed` and runs every pipeline on it;
+/// with `calibrated`, also ours with a calibrated floor prior.
+pub fn run_scene(seed: u64, index: u64, width: u32, height: u32, calibrated: bool) -> Outcome {
     let scene = random_scene(seed, index, width, height);
     let shot = shoot(&scene);
     let mut product = Product::for_scene(&scene);
     let ours = product_decision(&shot.frame, &mut product).decision;
     let ours_yuyv = product_decision(&shot.frame.to_yuyv(), &mut product).decision;
     let thesis = thesis_decision(&shot.frame);
+    let ours_calibrated = calibrated.then(|| match Product::calibrated_for_scene(&scene) {
+        Some(mut p) => product_decision(&shot.frame, &mut p).decision,
+        None => Decision::Stop,
+    });
     let t = &shot.truth;
     Outcome {
         index,
@@ -63,6 +79,7 @@ pub fn run_scene(seed: u64, index: u64, width: u32, height: u32) -> Outcome {
         ours,
         ours_yuyv,
         thesis,
+        ours_calibrated,
     }
 }
 
@@ -141,6 +158,8 @@ pub struct Row {
     pub ours_yuyv: Tally,
     /// The thesis.
     pub thesis: Tally,
+    /// Ours, calibrated (all zero unless asked for).
+    pub ours_calibrated: Tally,
 }
 
 fn row(name: &str, outcomes: &[&Outcome]) -> Row {
@@ -150,11 +169,15 @@ fn row(name: &str, outcomes: &[&Outcome]) -> Row {
         ours: Tally::default(),
         ours_yuyv: Tally::default(),
         thesis: Tally::default(),
+        ours_calibrated: Tally::default(),
     };
     for o in outcomes {
         r.ours.add(o, o.ours);
         r.ours_yuyv.add(o, o.ours_yuyv);
         r.thesis.add(o, o.thesis);
+        if let Some(d) = o.ours_calibrated {
+            r.ours_calibrated.add(o, d);
+        }
     }
     r
 }
@@ -260,6 +283,11 @@ pub fn format_table(rows: &[Row]) -> String {
 /// Runs `n` scenes of suite `seed`, on up to four threads (every scene is
 /// independent, so the result does not depend on the thread count).
 pub fn run(seed: u64, n: u64, width: u32, height: u32) -> Vec<Outcome> {
+    run_with(seed, n, width, height, false)
+}
+
+/// As [`run`], optionally with the calibrated variant of ours.
+pub fn run_with(seed: u64, n: u64, width: u32, height: u32, calibrated: bool) -> Vec<Outcome> {
     let threads = std::thread::available_parallelism()
         .map_or(1, |t| t.get())
         .clamp(1, 4) as u64;
@@ -269,7 +297,7 @@ pub fn run(seed: u64, n: u64, width: u32, height: u32) -> Vec<Outcome> {
                 s.spawn(move || {
                     (t..n)
                         .step_by(threads as usize)
-                        .map(|i| run_scene(seed, i, width, height))
+                        .map(|i| run_scene(seed, i, width, height, calibrated))
                         .collect::<Vec<_>>()
                 })
             })

@@ -90,6 +90,24 @@ impl Product {
         Product::new(params, (scene.corridor.0 as f32, scene.corridor.1 as f32))
     }
 
+    /// As [`for_scene`](Self::for_scene), calibrated: the robot's floor line
+    /// is measured once, by the product itself, on a clear level floor (the
+    /// same rig and room, nothing on the floor, no tilt), and given to the
+    /// steering as a prior with a band of 4 % of the height. Returns `None`
+    /// when the calibration frame shows no floor line.
+    pub fn calibrated_for_scene(scene: &Scene) -> Option<Product> {
+        let mut cal = scene.clone();
+        cal.world = cal.world.floor_only();
+        cal.rig.roll = 0.0;
+        cal.rig.pitch = 0.0;
+        let frame = crate::sim::render(&cal);
+        let mut p = Product::for_scene(scene);
+        let floor = product_decision(&frame, &mut p).floor?;
+        let mut params = p.params;
+        params.prior = Some((floor, 0.04 * scene.height as f32));
+        Some(Product::new(params, p.corridor))
+    }
+
     /// The steering parameters in force.
     pub fn params(&self) -> &SteeringParams {
         &self.params

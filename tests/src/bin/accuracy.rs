@@ -6,9 +6,11 @@
 //! Prints one table by light level (false forward over blocked scenes,
 //! false turn over clear scenes, direction accuracy over blocked scenes with
 //! a clearly freer side), then the same by scene feature and ours on YUYV.
-//! `--json` prints one JSON object instead; `--list` adds every scene.
+//! `--json` prints one JSON object instead; `--list` adds every scene;
+//! `--calibrated` adds ours with a floor-line prior measured on a clear
+//! floor first (renders a second frame per scene).
 
-use laserline_tests::accuracy::{by_light, by_tag, format_table, run, Row};
+use laserline_tests::accuracy::{by_light, by_tag, format_table, run_with, Row};
 use std::process::ExitCode;
 use std::time::Instant;
 
@@ -19,9 +21,11 @@ struct Args {
     height: u32,
     json: bool,
     list: bool,
+    calibrated: bool,
 }
 
-const USAGE: &str = "usage: accuracy [--scenes N] [--seed S] [--size WxH] [--json] [--list]";
+const USAGE: &str =
+    "usage: accuracy [--scenes N] [--seed S] [--size WxH] [--json] [--list] [--calibrated]";
 
 fn parse() -> Result<Args, String> {
     let mut a = Args {
@@ -31,6 +35,7 @@ fn parse() -> Result<Args, String> {
         height: 480,
         json: false,
         list: false,
+        calibrated: false,
     };
     let mut it = std::env::args().skip(1);
     while let Some(arg) = it.next() {
@@ -64,6 +69,7 @@ fn parse() -> Result<Args, String> {
             }
             "--json" => a.json = true,
             "--list" => a.list = true,
+            "--calibrated" => a.calibrated = true,
             "-h" | "--help" => return Err(USAGE.to_string()),
             other => return Err(format!("unknown argument {other:?}; {USAGE}")),
         }
@@ -71,10 +77,9 @@ fn parse() -> Result<Args, String> {
     Ok(a)
 }
 
-fn yuyv_line(r: &Row) -> String {
-    let t = &r.ours_yuyv;
+fn summary(what: &str, r: &Row, t: &laserline_tests::accuracy::Tally) -> String {
     format!(
-        "ours on YUYV ({} scenes): false forward {}/{}, false turn {}/{}, direction {}/{}",
+        "{what} ({} scenes): false forward {}/{}, false turn {}/{}, direction {}/{}",
         r.scenes,
         t.false_forward,
         t.blocked,
@@ -94,7 +99,7 @@ fn main() -> ExitCode {
         }
     };
     let t0 = Instant::now();
-    let outcomes = run(a.seed, a.scenes, a.width, a.height);
+    let outcomes = run_with(a.seed, a.scenes, a.width, a.height, a.calibrated);
     let secs = t0.elapsed().as_secs_f64();
     let light = by_light(&outcomes);
     let tags = by_tag(&outcomes);
@@ -122,7 +127,13 @@ fn main() -> ExitCode {
     println!("\nby scene feature (a scene may have several):");
     print!("{}", format_table(&tags));
     if let Some(total) = light.last() {
-        println!("\n{}", yuyv_line(total));
+        println!("\n{}", summary("ours on YUYV", total, &total.ours_yuyv));
+        if a.calibrated {
+            println!("{}", summary("ours calibrated", total, &total.ours_calibrated));
+            for r in &light[..light.len() - 1] {
+                println!("  {}", summary(&r.name, r, &r.ours_calibrated));
+            }
+        }
     }
     if a.list {
         println!();
