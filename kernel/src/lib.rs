@@ -20,6 +20,8 @@
 //! * [`line`] keeps, per column, the sub-pixel row and strength of the line.
 //! * [`threshold`] picks the threshold from the stripe's own statistics.
 //! * [`decide`] turns it into forward / left / right / stop.
+//! * [`drive`] puts the decision on pins (`embedded-hal` 1.0): steering
+//!   and the laser, with one safe state.
 //!
 //! [`Detector`] ties them together and owns every buffer.
 //!
@@ -61,6 +63,7 @@
 pub mod config;
 pub mod decide;
 pub mod detector;
+pub mod drive;
 pub mod label;
 pub mod line;
 pub mod pixel;
