@@ -1,54 +1,82 @@
 //! `laserline replay`: files in, JSON lines out.
 
+use crate::annotate;
 use crate::frames;
 use crate::options::DetectArgs;
-use crate::report::{BlobJson, FrameLine};
+use crate::pipeline::{Ambient, FrameRef, Pipeline};
 use anyhow::Result;
 use clap::Args;
-use laserline_kernel::decide::{self, Decision};
-use laserline_kernel::Detector;
-use std::io::Write;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::time::Instant;
-
-/// The detector the app uses: up to 4096 columns, every capacity at its
-/// worst case so that only a pathological frame can overflow.
-pub type AppDetector = Detector<4096, 2048, 4096, 1024>;
 
 #[derive(Args, Debug)]
 pub struct ReplayArgs {
     #[command(flatten)]
     pub detect: DetectArgs,
+    /// Write an annotated PNG per frame into this folder (created if needed).
+    #[arg(long, value_name = "DIR")]
+    pub annotate: Option<PathBuf>,
+    /// No progress bar on stderr.
+    #[arg(long)]
+    pub quiet: bool,
+    /// TOML file whose keys mirror these flags (flags given here win).
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
     /// Image files or folders, processed in order (folders sorted by name).
     #[arg(required = true)]
     pub paths: Vec<PathBuf>,
 }
 
+/// A progress bar on stderr when a person is watching (stderr is a
+/// terminal and not `--quiet`); hidden otherwise.
+fn progress(n: usize, quiet: bool) -> ProgressBar {
+    if quiet || !std::io::stderr().is_terminal() || n < 2 {
+        return ProgressBar::hidden();
+    }
+    let pb = ProgressBar::with_draw_target(Some(n as u64), ProgressDrawTarget::stderr());
+    if let Ok(style) =
+        ProgressStyle::with_template("{bar:40} {pos}/{len} frames  {per_sec}  eta {eta}  {msg}")
+    {
+        pb.set_style(style);
+    }
+    pb
+}
+
 pub fn run(a: ReplayArgs) -> Result<ExitCode> {
-    a.detect.validate()?;
     let files = frames::expand(&a.paths)?;
+    let mut pipe = Pipeline::new(a.detect.clone())?;
+    if let Some(dir) = &a.annotate {
+        annotate::ensure_dir(dir)?;
+    }
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
     let mut failed = 0usize;
-    let mut det: Option<(Box<AppDetector>, (u32, u32, laserline_kernel::PixelFormat))> = None;
+    let pb = progress(files.len(), a.quiet);
     for path in &files {
         let name = path
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_else(|| path.display().to_string());
-        match process(&a, path, &name, &mut det) {
+        pb.set_message(name.clone());
+        match process(&a, &mut pipe, path, &name) {
             Ok(line) => {
-                serde_json::to_writer(&mut out, &line)?;
-                out.write_all(b"\n")?;
-                out.flush()?;
+                let mut buf = serde_json::to_vec(&line)?;
+                buf.push(b'\n');
+                pb.suspend(|| -> std::io::Result<()> {
+                    out.write_all(&buf)?;
+                    out.flush()
+                })?;
             }
             Err(e) => {
                 failed += 1;
-                eprintln!("laserline: {e:#}");
+                pb.suspend(|| eprintln!("laserline: {e:#}"));
             }
         }
+        pb.inc(1);
     }
+    pb.finish_and_clear();
     if failed > 0 {
         eprintln!("laserline: {failed} of {} frames failed", files.len());
         return Ok(ExitCode::from(1));
@@ -56,55 +84,26 @@ pub fn run(a: ReplayArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-type Slot = Option<(Box<AppDetector>, (u32, u32, laserline_kernel::PixelFormat))>;
-
 fn process(
     a: &ReplayArgs,
+    pipe: &mut Pipeline,
     path: &std::path::Path,
     name: &str,
-    det: &mut Slot,
-) -> Result<FrameLine> {
+) -> Result<crate::report::FrameLine> {
     let frame = frames::load(path)?;
-    let key = (frame.width, frame.height, frame.format);
-    if det.as_ref().map(|d| d.1) != Some(key) {
-        let cfg = a
-            .detect
-            .config(frame.width, frame.height, frame.format)
-            .map_err(|e| anyhow::anyhow!("{}: {e:#}", path.display()))?;
-        let d = AppDetector::new(cfg).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-        *det = Some((Box::new(d), key));
+    let f = FrameRef {
+        data: &frame.data,
+        stride: frame.stride(),
+        width: frame.width,
+        height: frame.height,
+        format: frame.format,
+    };
+    let outcome = pipe
+        .process(name, &f, Ambient::None, true)
+        .map_err(|e| anyhow::anyhow!("{}: {e:#}", path.display()))?;
+    if let (Some(dir), Some(det)) = (&a.annotate, pipe.detector()) {
+        let img = annotate::render(&f, det, &outcome.verdict, name);
+        annotate::save(dir, name, &img)?;
     }
-    let Some((d, _)) = det.as_mut() else {
-        unreachable!()
-    };
-    let t0 = Instant::now();
-    let summary = d
-        .process_frame(&frame.data, frame.stride(), true)
-        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-    let kernel_us = t0.elapsed().as_secs_f64() * 1e6;
-    let cfg = *d.config();
-    let (thesis, _) = decide::thesis(d.blobs(), cfg.width);
-    let decision = if summary.flags.overflow() {
-        Decision::Stop
-    } else {
-        thesis
-    };
-    Ok(FrameLine {
-        frame: name.to_string(),
-        decision: decision.as_str(),
-        corridor_blocked: decision != Decision::Forward,
-        stripe: [cfg.stripe.start, cfg.stripe.end],
-        corridor: [cfg.corridor.start, cfg.corridor.end],
-        threshold: summary.threshold,
-        line_coverage: summary.line_columns as f32 / cfg.width as f32,
-        gaps: Vec::new(),
-        blobs: a
-            .detect
-            .blobs
-            .then(|| d.blobs().iter().map(BlobJson::from).collect()),
-        blob_count: summary.blobs_kept,
-        runs: summary.runs,
-        overflow: summary.flags.overflow(),
-        kernel_us,
-    })
+    Ok(outcome.line)
 }

@@ -36,10 +36,17 @@ pub struct GapJson {
     pub distance_mm: Option<f32>,
 }
 
-#[derive(Serialize, Debug, Clone)]
+#[derive(Serialize, Debug, Clone, Default)]
 pub struct FrameLine {
     pub frame: String,
+    /// `run` only: the driver's sequence number.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub seq: Option<u32>,
+    /// `run` only: the driver's timestamp, milliseconds.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub t_ms: Option<f64>,
     pub decision: &'static str,
+    pub reason: &'static str,
     pub corridor_blocked: bool,
     pub stripe: [u16; 2],
     pub corridor: [u16; 2],
@@ -51,5 +58,26 @@ pub struct FrameLine {
     pub blob_count: u32,
     pub runs: u32,
     pub overflow: bool,
+    /// `run --strobe` only: frame pairs discarded so far because the laser
+    /// switched during an exposure.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub strobe_discarded: Option<u64>,
+    /// Set when this frame was not scored normally (e.g. `bad_frame`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fault: Option<String>,
     pub kernel_us: f64,
+}
+
+/// A line that is not about a frame: watchdog, device lost or back,
+/// shutdown, end of stream.
+#[derive(Serialize, Debug, Clone, Default)]
+pub struct EventLine {
+    pub decision: &'static str,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fault: Option<&'static str>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub event: Option<&'static str>,
+    pub detail: String,
+    /// Frames seen so far.
+    pub frames: u64,
 }
