@@ -608,3 +608,484 @@ pub fn run(a: RunArgs) -> Result<ExitCode> {
         End::Fault => ExitCode::from(1),
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::capture::Captured;
+    use clap::Parser;
+    use laserline_kernel::drive::{DriveError, Output};
+    use std::collections::VecDeque;
+    use std::sync::Mutex;
+
+    const W: u32 = 64;
+    const H: u32 = 40;
+
+    /// A scripted source: frames, timeouts, losses.
+    enum Ev {
+        Frame(Vec<u8>),
+        Corrupt(Vec<u8>),
+        Timeout,
+        Lost,
+        Fail,
+        Signal(&'static AtomicUsize),
+    }
+
+    struct Fake {
+        script: VecDeque<Ev>,
+        /// Answers to `reconnect`, in order (true = back).
+        reconnects: VecDeque<bool>,
+        seq: u32,
+        current: Vec<u8>,
+    }
+
+    impl FrameSource for Fake {
+        fn geometry(&self) -> Geometry {
+            Geometry {
+                width: W,
+                height: H,
+                stride: W as usize,
+                wire: Wire::Raw(PixelFormat::Gray8),
+                fps: 30.0,
+            }
+        }
+        fn name(&self) -> String {
+            "fake".into()
+        }
+        fn next_frame(&mut self, timeout: Duration) -> Result<Next<'_>, CaptureError> {
+            let (data, corrupt) = match self.script.pop_front() {
+                None => return Ok(Next::End),
+                Some(Ev::Frame(d)) => (d, false),
+                Some(Ev::Corrupt(d)) => (d, true),
+                Some(Ev::Timeout) => {
+                    std::thread::sleep(timeout);
+                    return Ok(Next::Timeout);
+                }
+                Some(Ev::Lost) => {
+                    return Err(CaptureError::Lost(
+                        "fake: No such device (os error 19)".into(),
+                    ))
+                }
+                Some(Ev::Fail) => return Err(CaptureError::Other("fake: Invalid argument".into())),
+                Some(Ev::Signal(flag)) => {
+                    flag.store(signal_hook::consts::SIGTERM as usize, Ordering::SeqCst);
+                    return Err(CaptureError::Interrupted);
+                }
+            };
+            self.current = data;
+            let seq = self.seq;
+            self.seq += 1;
+            Ok(Next::Frame(Captured {
+                data: &self.current,
+                seq,
+                t_ms: seq as f64 * 33.3,
+                corrupt,
+            }))
+        }
+        fn reconnect(&mut self) -> Result<(), CaptureError> {
+            match self.reconnects.pop_front() {
+                Some(true) => Ok(()),
+                Some(false) => Err(CaptureError::Lost("fake: not there".into())),
+                None => Err(CaptureError::Other("fake: gone for good".into())),
+            }
+        }
+    }
+
+    /// Everything the mock pins were told, in order.
+    #[derive(Default)]
+    struct Pins {
+        log: Mutex<Vec<String>>,
+        steer_fails: std::sync::atomic::AtomicBool,
+    }
+    struct MockSteer<'a>(&'a Pins);
+    struct MockLaser<'a>(&'a Pins);
+    impl Steer for MockSteer<'_> {
+        fn steer(&mut self, d: Decision) -> Result<(), DriveError> {
+            if self.0.steer_fails.load(Ordering::SeqCst) && d != Decision::Stop {
+                self.0.log.lock().unwrap().push("steer-failed".into());
+                return Err(DriveError {
+                    output: Output::Forward,
+                });
+            }
+            self.0.log.lock().unwrap().push(d.as_str().into());
+            Ok(())
+        }
+    }
+    impl LaserSwitch for MockLaser<'_> {
+        fn set_laser(&mut self, on: bool) -> Result<(), DriveError> {
+            self.0
+                .log
+                .lock()
+                .unwrap()
+                .push(if on { "laser-on" } else { "laser-off" }.into());
+            Ok(())
+        }
+    }
+    impl Pins {
+        fn last(&self, what: &[&str]) -> Option<String> {
+            self.log
+                .lock()
+                .unwrap()
+                .iter()
+                .rev()
+                .find(|s| what.contains(&s.as_str()))
+                .cloned()
+        }
+        fn last_steer(&self) -> Option<String> {
+            self.last(&["forward", "left", "right", "stop"])
+        }
+        fn laser(&self) -> Option<String> {
+            self.last(&["laser-on", "laser-off"])
+        }
+    }
+
+    /// A clean floor: a full line on row 32 (laser score `level`).
+    fn floor(level: u8) -> Vec<u8> {
+        let mut f = vec![20u8; (W * H) as usize];
+        f[(32 * W) as usize..(33 * W) as usize].fill(level);
+        f
+    }
+
+    /// No line at all.
+    fn dark() -> Vec<u8> {
+        vec![20u8; (W * H) as usize]
+    }
+
+    fn opts() -> LoopOpts {
+        LoopOpts {
+            frames: None,
+            strobe: false,
+            annotate: None,
+            watchdog: Duration::from_millis(5),
+            first_frame: Duration::from_millis(5),
+            backoff_min: Duration::from_millis(1),
+            backoff_max: Duration::from_millis(4),
+        }
+    }
+
+    fn pipeline() -> Pipeline {
+        #[derive(Parser)]
+        struct A {
+            #[command(flatten)]
+            d: DetectArgs,
+        }
+        let a = A::parse_from([
+            "x",
+            "--channel",
+            "luma",
+            "--threshold",
+            "100",
+            "--min-area",
+            "1",
+        ]);
+        Pipeline::new(a.d).unwrap()
+    }
+
+    /// Runs the script; returns the JSON lines and how it ended.
+    fn go(
+        script: Vec<Ev>,
+        reconnects: Vec<bool>,
+        o: LoopOpts,
+        pins: &Pins,
+    ) -> (Vec<serde_json::Value>, End) {
+        go_with(script, reconnects, o, pins, &AtomicUsize::new(0))
+    }
+
+    fn go_with(
+        script: Vec<Ev>,
+        reconnects: Vec<bool>,
+        o: LoopOpts,
+        pins: &Pins,
+        stop: &AtomicUsize,
+    ) -> (Vec<serde_json::Value>, End) {
+        let mut src = Fake {
+            script: script.into(),
+            reconnects: reconnects.into(),
+            seq: 0,
+            current: Vec::new(),
+        };
+        let mut outputs = Outputs::new(MockSteer(pins), MockLaser(pins));
+        let mut out = Vec::new();
+        let mut pipe = pipeline();
+        let end = run_loop(&mut src, &mut outputs, &mut pipe, &o, stop, &mut out).unwrap();
+        let lines = String::from_utf8(out)
+            .unwrap()
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect();
+        (lines, end)
+    }
+
+    fn field<'a>(v: &'a serde_json::Value, k: &str) -> &'a str {
+        v.get(k).and_then(|x| x.as_str()).unwrap_or("")
+    }
+
+    #[test]
+    fn a_frame_per_line_and_frames_n_ends_safe() {
+        let pins = Pins::default();
+        let o = LoopOpts {
+            frames: Some(2),
+            ..opts()
+        };
+        let (lines, end) = go(
+            vec![
+                Ev::Frame(floor(200)),
+                Ev::Frame(floor(200)),
+                Ev::Frame(floor(200)),
+            ],
+            vec![],
+            o,
+            &pins,
+        );
+        assert_eq!(end, End::Clean);
+        assert_eq!(lines.len(), 3, "{lines:?}");
+        assert_eq!(field(&lines[0], "decision"), "forward");
+        assert_eq!(lines[1]["seq"], 1);
+        assert_eq!(field(&lines[2], "event"), "done");
+        assert!(lines[2].get("seq").is_none());
+        let log = pins.log.lock().unwrap().clone();
+        assert_eq!(log[0], "laser-on");
+        assert!(log.contains(&"forward".to_string()));
+        assert_eq!(pins.last_steer().as_deref(), Some("stop"));
+        assert_eq!(pins.laser().as_deref(), Some("laser-off"));
+    }
+
+    #[test]
+    fn no_line_and_bad_frames_stop_for_that_frame() {
+        let pins = Pins::default();
+        let (lines, _) = go(
+            vec![
+                Ev::Frame(floor(200)),
+                Ev::Frame(dark()),
+                Ev::Frame(floor(200)),
+                Ev::Corrupt(floor(200)),
+                Ev::Frame(vec![0; 10]),
+            ],
+            vec![],
+            opts(),
+            &pins,
+        );
+        let d: Vec<&str> = lines.iter().map(|l| field(l, "decision")).collect();
+        assert_eq!(d, ["forward", "stop", "forward", "stop", "stop", "stop"]);
+        assert_eq!(field(&lines[1], "reason"), "no_line");
+        assert_eq!(field(&lines[3], "reason"), "bad_frame");
+        assert!(
+            field(&lines[4], "fault").contains("short buffer"),
+            "{}",
+            lines[4]
+        );
+        assert_eq!(field(&lines[5], "event"), "end_of_stream");
+        let log = pins.log.lock().unwrap().clone();
+        let steer: Vec<&str> = log
+            .iter()
+            .map(String::as_str)
+            .filter(|s| !s.starts_with("laser"))
+            .collect();
+        assert_eq!(&steer[..5], ["forward", "stop", "forward", "stop", "stop"]);
+        assert!(steer[5..].iter().all(|s| *s == "stop"), "{steer:?}");
+    }
+
+    #[test]
+    fn the_watchdog_stops_when_frames_stop_and_clears_when_they_return() {
+        let pins = Pins::default();
+        let (lines, _) = go(
+            vec![
+                Ev::Frame(floor(200)),
+                Ev::Timeout,
+                Ev::Timeout,
+                Ev::Timeout,
+                Ev::Frame(floor(200)),
+            ],
+            vec![],
+            opts(),
+            &pins,
+        );
+        assert_eq!(field(&lines[0], "decision"), "forward");
+        assert_eq!(field(&lines[1], "fault"), "watchdog", "{lines:?}");
+        assert_eq!(field(&lines[1], "decision"), "stop");
+        assert!(field(&lines[1], "detail").contains("no frame for"));
+        // One watchdog line however long the silence lasts.
+        assert_eq!(
+            lines
+                .iter()
+                .filter(|l| field(l, "fault") == "watchdog")
+                .count(),
+            1
+        );
+        assert_eq!(field(&lines[2], "event"), "frames_back");
+        assert_eq!(field(&lines[3], "decision"), "forward");
+        let log = pins.log.lock().unwrap().clone();
+        let steer: Vec<&str> = log
+            .iter()
+            .map(String::as_str)
+            .filter(|s| !s.starts_with("laser"))
+            .collect();
+        assert_eq!(&steer[..3], ["forward", "stop", "forward"]);
+    }
+
+    #[test]
+    fn a_lost_device_stops_retries_and_resumes() {
+        let pins = Pins::default();
+        let (lines, end) = go(
+            vec![Ev::Frame(floor(200)), Ev::Lost, Ev::Frame(floor(200))],
+            vec![false, false, true],
+            opts(),
+            &pins,
+        );
+        assert_eq!(end, End::Clean);
+        let kinds: Vec<String> = lines
+            .iter()
+            .map(|l| {
+                format!(
+                    "{}{}{}",
+                    field(l, "fault"),
+                    field(l, "event"),
+                    if l.get("seq").is_some() {
+                        field(l, "decision")
+                    } else {
+                        ""
+                    }
+                )
+            })
+            .collect();
+        assert_eq!(
+            kinds,
+            [
+                "forward",
+                "device_lost",
+                "device_back",
+                "forward",
+                "end_of_stream"
+            ]
+        );
+        let log = pins.log.lock().unwrap().clone();
+        // Lost: stop and laser off before anything else; back: laser on.
+        let i = log.iter().position(|s| s == "laser-off").unwrap();
+        assert_eq!(log[i - 1], "stop");
+        assert_eq!(log[i + 1], "laser-on");
+    }
+
+    #[test]
+    fn a_device_that_cannot_come_back_or_a_capture_error_is_final() {
+        let pins = Pins::default();
+        let (lines, end) = go(
+            vec![Ev::Frame(floor(200)), Ev::Lost],
+            vec![false],
+            opts(),
+            &pins,
+        );
+        assert_eq!(end, End::Fault);
+        assert_eq!(field(lines.last().unwrap(), "fault"), "capture_error");
+        assert_eq!(pins.laser().as_deref(), Some("laser-off"));
+        let pins = Pins::default();
+        let (lines, end) = go(
+            vec![Ev::Frame(floor(200)), Ev::Fail, Ev::Frame(floor(200))],
+            vec![],
+            opts(),
+            &pins,
+        );
+        assert_eq!(end, End::Fault);
+        assert_eq!(lines.len(), 2);
+        assert_eq!(field(&lines[1], "fault"), "capture_error");
+        assert_eq!(field(&lines[1], "decision"), "stop");
+        assert_eq!(pins.last_steer().as_deref(), Some("stop"));
+        assert_eq!(pins.laser().as_deref(), Some("laser-off"));
+    }
+
+    #[test]
+    fn a_signal_ends_with_a_final_line_and_safe_outputs() {
+        static STOP: AtomicUsize = AtomicUsize::new(0);
+        let pins = Pins::default();
+        let (lines, end) = go_with(
+            vec![
+                Ev::Frame(floor(200)),
+                Ev::Signal(&STOP),
+                Ev::Frame(floor(200)),
+            ],
+            vec![],
+            opts(),
+            &pins,
+            &STOP,
+        );
+        assert_eq!(end, End::Clean);
+        assert_eq!(lines.len(), 2);
+        assert_eq!(field(&lines[1], "event"), "shutdown");
+        assert_eq!(field(&lines[1], "detail"), "SIGTERM");
+        assert_eq!(pins.last_steer().as_deref(), Some("stop"));
+        assert_eq!(pins.laser().as_deref(), Some("laser-off"));
+    }
+
+    #[test]
+    fn a_gpio_fault_is_final_and_turns_the_laser_off() {
+        let pins = Pins::default();
+        pins.steer_fails.store(true, Ordering::SeqCst);
+        let (lines, end) = go(
+            vec![Ev::Frame(floor(200)), Ev::Frame(floor(200))],
+            vec![],
+            opts(),
+            &pins,
+        );
+        assert_eq!(end, End::Fault);
+        assert_eq!(lines.len(), 1);
+        assert_eq!(field(&lines[0], "fault"), "gpio");
+        assert!(field(&lines[0], "detail").contains("forward"));
+        assert_eq!(pins.laser().as_deref(), Some("laser-off"));
+        assert_eq!(pins.last_steer().as_deref(), Some("stop"));
+    }
+
+    #[test]
+    fn strobe_scores_lit_minus_dark_and_counts_mixed_frames() {
+        let pins = Pins::default();
+        let o = LoopOpts {
+            strobe: true,
+            ..opts()
+        };
+        // Ambient 150 everywhere (alone it would be all "laser" at 100);
+        // the laser adds to row 32 on odd frames; frame 5 is half lit.
+        let lit = |level: u8| {
+            let mut f = vec![150u8; (W * H) as usize];
+            f[(32 * W) as usize..(33 * W) as usize].fill(level);
+            f
+        };
+        let amb = vec![150u8; (W * H) as usize];
+        let script = vec![
+            Ev::Frame(amb.clone()),
+            Ev::Frame(lit(255)),
+            Ev::Frame(amb.clone()),
+            Ev::Frame(lit(255)),
+            Ev::Frame(amb.clone()),
+            Ev::Frame(lit(190)),
+            Ev::Frame(amb.clone()),
+            Ev::Frame(lit(255)),
+        ];
+        let (lines, _) = go(script, vec![], o, &pins);
+        let frames: Vec<&serde_json::Value> =
+            lines.iter().filter(|l| l.get("seq").is_some()).collect();
+        let seqs: Vec<u64> = frames.iter().map(|l| l["seq"].as_u64().unwrap()).collect();
+        assert_eq!(seqs, [1, 3, 7], "{lines:?}");
+        for l in &frames {
+            assert_eq!(field(l, "decision"), "forward", "{l}");
+            assert_eq!(l["blob_count"], 1, "{l}");
+        }
+        assert_eq!(frames[0]["strobe_discarded"], 0);
+        assert_eq!(frames[2]["strobe_discarded"], 1);
+        // The laser follows the sequence: on before odd frames.
+        let log = pins.log.lock().unwrap().clone();
+        let laser: Vec<&str> = log
+            .iter()
+            .map(String::as_str)
+            .filter(|s| s.starts_with("laser"))
+            .collect();
+        assert_eq!(
+            &laser[..5],
+            [
+                "laser-off",
+                "laser-on",
+                "laser-off",
+                "laser-on",
+                "laser-off"
+            ]
+        );
+        assert_eq!(*laser.last().unwrap(), "laser-off");
+    }
+}
