@@ -614,8 +614,23 @@ pub struct StdinSource {
 }
 
 impl StdinSource {
-    pub fn new(width: u32, height: u32, format: PixelFormat, fps: f64) -> StdinSource {
-        Self::from_reader(Box::new(io::stdin()), width, height, format, fps)
+    /// Frames of `frame_bytes` each (at least `format`'s `width × height`;
+    /// more for I420, whose chroma planes follow the luma rows read here).
+    pub fn new(
+        width: u32,
+        height: u32,
+        format: PixelFormat,
+        frame_bytes: usize,
+        fps: f64,
+    ) -> StdinSource {
+        Self::from_reader(
+            Box::new(io::stdin()),
+            width,
+            height,
+            format,
+            frame_bytes,
+            fps,
+        )
     }
 
     pub fn from_reader(
@@ -623,10 +638,11 @@ impl StdinSource {
         width: u32,
         height: u32,
         format: PixelFormat,
+        frame_bytes: usize,
         fps: f64,
     ) -> StdinSource {
         let stride = format.row_bytes(width as usize);
-        let size = stride * height as usize;
+        let size = frame_bytes.max(stride * height as usize);
         let (tx, rx) = mpsc::sync_channel(2);
         let (recycle, free) = mpsc::sync_channel::<Vec<u8>>(4);
         std::thread::spawn(move || loop {

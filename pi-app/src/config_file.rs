@@ -243,4 +243,26 @@ mod tests {
         .unwrap_err();
         assert!(e.to_string().contains("/nonexistent.toml"), "{e}");
     }
+
+    #[test]
+    fn the_shipped_config_is_valid_for_run() {
+        use clap::{CommandFactory, Parser};
+        let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../deploy/laserline.toml");
+        let a = vec![
+            OsString::from("laserline"),
+            "run".into(),
+            "--config".into(),
+            p.into(),
+        ];
+        let (out, from) = merge(&crate::Cli::command(), a).unwrap();
+        assert!(from.keys.contains(&"stripe".to_string()));
+        let cli = crate::Cli::try_parse_from(out).unwrap();
+        let crate::Command::Run(r) = cli.command else {
+            panic!("not run")
+        };
+        r.detect.validate().unwrap();
+        r.pins.layout().unwrap();
+        assert_eq!((r.fps, r.format.as_deref()), (30, Some("yuyv")));
+        assert_eq!(r.device, PathBuf::from("/dev/video0"));
+    }
 }

@@ -45,7 +45,7 @@ pub struct RunArgs {
     #[arg(long, default_value = "/dev/video0")]
     pub device: PathBuf,
     /// Read raw frames from standard input instead (needs --size and
-    /// --format: grey, rgb3, bgr3, yuyv or uyvy).
+    /// --format: grey, rgb3, bgr3, yuyv, uyvy or i420).
     #[arg(long)]
     pub stdin: bool,
     /// Frame size `WxH` to ask the driver for.
@@ -485,14 +485,29 @@ fn to_frame<'a>(
     }
 }
 
-fn stdin_format(s: &str) -> Result<PixelFormat> {
+/// The kernel format and the bytes per frame of a `--stdin` format.
+///
+/// I420 (`rpicam-vid --codec yuv420`) is read whole but scored from its Y
+/// plane alone, which is a grey image: `--channel luma`. (The kernel's
+/// planar formats will score chroma from the V plane.)
+fn stdin_format(s: &str, w: u32, h: u32, channel: &str) -> Result<(PixelFormat, usize)> {
+    let (w, h) = (w as usize, h as usize);
     Ok(match s.to_ascii_lowercase().as_str() {
-        "grey" | "gray" => PixelFormat::Gray8,
-        "rgb3" | "rgb" | "rgb24" => PixelFormat::Rgb24,
-        "bgr3" | "bgr" | "bgr24" => PixelFormat::Bgr24,
-        "yuyv" => PixelFormat::Yuyv,
-        "uyvy" => PixelFormat::Uyvy,
-        _ => bail!("--format {s:?}: with --stdin use grey, rgb3, bgr3, yuyv or uyvy"),
+        "grey" | "gray" => (PixelFormat::Gray8, w * h),
+        "rgb3" | "rgb" | "rgb24" => (PixelFormat::Rgb24, 3 * w * h),
+        "bgr3" | "bgr" | "bgr24" => (PixelFormat::Bgr24, 3 * w * h),
+        "yuyv" => (PixelFormat::Yuyv, PixelFormat::Yuyv.row_bytes(w) * h),
+        "uyvy" => (PixelFormat::Uyvy, PixelFormat::Uyvy.row_bytes(w) * h),
+        "i420" | "yuv420" => {
+            if channel != "luma" {
+                bail!("--format i420 --channel {channel}: only the luma plane is scored for now; add --channel luma");
+            }
+            (
+                PixelFormat::Gray8,
+                w * h + 2 * (w.div_ceil(2) * h.div_ceil(2)),
+            )
+        }
+        _ => bail!("--format {s:?}: with --stdin use grey, rgb3, bgr3, yuyv, uyvy or i420"),
     })
 }
 
@@ -548,7 +563,8 @@ pub fn run(a: RunArgs) -> Result<ExitCode> {
             .format
             .as_deref()
             .ok_or_else(|| anyhow!("--stdin: needs --format (grey, rgb3, bgr3, yuyv or uyvy)"))?;
-        Box::new(StdinSource::new(w, h, stdin_format(fmt)?, a.fps as f64))
+        let (pf, bytes) = stdin_format(fmt, w, h, &a.detect.channel)?;
+        Box::new(StdinSource::new(w, h, pf, bytes, a.fps as f64))
     } else {
         let fourcc = a.format.as_deref().map(capture::parse_format).transpose()?;
         Box::new(V4lSource::open(Request {
