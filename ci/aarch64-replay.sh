@@ -63,7 +63,9 @@ cargo build --profile "$PROFILE" -p laserline
 cargo build --profile "$PROFILE" -p laserline --target "$TARGET"
 NATIVE=target/$DIR/laserline
 CROSS=target/$TARGET/$DIR/laserline
-file "$CROSS" | grep -q aarch64 || { echo "ci/aarch64-replay.sh: $CROSS is not an aarch64 binary" >&2; exit 1; }
+# ELF e_machine (bytes 18-19) is 0xb7 for aarch64.
+[ "$(od -An -tx1 -j18 -N2 "$CROSS" | tr -d ' \n')" = b700 ] ||
+    { echo "ci/aarch64-replay.sh: $CROSS is not an aarch64 binary" >&2; exit 1; }
 
 # Option sets: defaults, and ones that take other paths through the kernel.
 OPTION_SETS=(

@@ -571,7 +571,11 @@ mod tests {
         let log = Log::default();
         let ok = core::cell::Cell::new(false);
         let bad = core::cell::Cell::new(false);
-        let p = |id, fail| MockPin { id, log: &log, fail };
+        let p = |id, fail| MockPin {
+            id,
+            log: &log,
+            fail,
+        };
         let mut s = PinSteering::new(p(0, &ok), p(1, &ok), p(2, &ok), p(3, &bad)).unwrap();
         s.steer(Decision::Right).unwrap();
         bad.set(true);
@@ -661,7 +665,11 @@ mod tests {
         let log = Log::default();
         let ok = core::cell::Cell::new(false);
         let bad = core::cell::Cell::new(false);
-        let p = |id, fail| MockPin { id, log: &log, fail };
+        let p = |id, fail| MockPin {
+            id,
+            log: &log,
+            fail,
+        };
         let steering = PinSteering::new(p(0, &ok), p(1, &ok), p(2, &ok), p(3, &bad)).unwrap();
         let mut laser = Laser::new(p(1, &ok)).unwrap();
         laser.set_laser(true).unwrap();
@@ -682,7 +690,11 @@ mod tests {
         let log = Log::default();
         let ok = core::cell::Cell::new(false);
         let bad = core::cell::Cell::new(false);
-        let p = |id, fail| MockPin { id, log: &log, fail };
+        let p = |id, fail| MockPin {
+            id,
+            log: &log,
+            fail,
+        };
         let steering = PinSteering::new(p(0, &bad), p(1, &ok), p(2, &ok), p(3, &ok)).unwrap();
         let mut laser = Laser::new(p(2, &ok)).unwrap();
         laser.set_laser(true).unwrap();

@@ -17,7 +17,7 @@ pub type AppDetector = Detector<4096, 2048, 4096, 1024>;
 
 /// A frame in memory, in one of the kernel's pixel formats. `data` may be a
 /// driver buffer: only the stripe rows are read.
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, Debug)]
 pub struct FrameRef<'a> {
     pub data: &'a [u8],
     pub stride: usize,

@@ -527,7 +527,7 @@ pub fn run(a: RunArgs) -> Result<ExitCode> {
     // Everything that can be checked is checked before a pin or the camera
     // is touched.
     a.detect.validate()?;
-    let layout = a.pins.layout()?;
+    a.pins.layout()?;
     if a.strobe && a.pins.laser_pin.is_none() {
         bail!("--strobe: needs --laser-pin (the laser must be switched to strobe it)");
     }
@@ -547,7 +547,6 @@ pub fn run(a: RunArgs) -> Result<ExitCode> {
     if let Some(dir) = &a.annotate {
         annotate::ensure_dir(dir)?;
     }
-    let _ = layout;
     let stop: StopFlag = Arc::new(AtomicUsize::new(0));
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         signal_hook::flag::register_usize(sig, Arc::clone(&stop), sig as usize).map_err(|e| {
@@ -1103,5 +1102,76 @@ mod tests {
             ]
         );
         assert_eq!(*laser.last().unwrap(), "laser-off");
+    }
+
+    #[test]
+    fn mjpeg_frames_are_decoded_and_checked() {
+        let img = image::RgbImage::from_fn(W, H, |_, y| {
+            if y == 32 {
+                image::Rgb([250, 40, 40])
+            } else {
+                image::Rgb([60, 60, 60])
+            }
+        });
+        let mut jpg = Vec::new();
+        image::DynamicImage::ImageRgb8(img)
+            .write_to(
+                &mut std::io::Cursor::new(&mut jpg),
+                image::ImageFormat::Jpeg,
+            )
+            .unwrap();
+        let g = Geometry {
+            width: W,
+            height: H,
+            stride: 0,
+            wire: Wire::Mjpeg,
+            fps: 30.0,
+        };
+        let mut buf = Vec::new();
+        let f = to_frame(&g, &jpg, &mut buf).unwrap();
+        assert_eq!(
+            (f.format, f.stride, f.data.len()),
+            (PixelFormat::Rgb24, 3 * W as usize, (3 * W * H) as usize)
+        );
+        assert!(f.data[(32 * W * 3) as usize] > 200);
+        let small = Geometry { width: W / 2, ..g };
+        assert!(to_frame(&small, &jpg, &mut buf)
+            .unwrap_err()
+            .contains("MJPEG frame is 64x40"));
+        assert!(to_frame(&g, &jpg[..20], &mut buf)
+            .unwrap_err()
+            .contains("does not decode"));
+    }
+
+    #[test]
+    fn stdin_frames_and_a_short_last_frame() {
+        let n = (W * H) as usize;
+        let data = vec![7u8; n * 2 + n / 2];
+        let mut s = StdinSource::from_reader(
+            Box::new(std::io::Cursor::new(data)),
+            W,
+            H,
+            PixelFormat::Gray8,
+            n,
+            30.0,
+        );
+        let long = Duration::from_secs(5);
+        for want in 0..2 {
+            match s.next_frame(long).unwrap() {
+                Next::Frame(c) => assert_eq!((c.seq, c.data.len()), (want, n)),
+                _ => panic!("frame {want} expected"),
+            }
+        }
+        match s.next_frame(long) {
+            Err(CaptureError::Other(m)) => assert!(m.contains("short last frame"), "{m}"),
+            _ => panic!("a short last frame is an error"),
+        }
+        // I420 frames are longer than their luma plane.
+        let (pf, bytes) = stdin_format("i420", 640, 480, "luma").unwrap();
+        assert_eq!((pf, bytes), (PixelFormat::Gray8, 640 * 480 * 3 / 2));
+        assert!(stdin_format("i420", 640, 480, "redness")
+            .unwrap_err()
+            .to_string()
+            .contains("--channel luma"));
     }
 }
