@@ -19,10 +19,16 @@
 //!   no label image is written and finished blobs leave at once.
 //! * [`line`] keeps, per column, the sub-pixel row and strength of the line.
 //! * [`threshold`] picks the threshold from the stripe's own statistics.
+//! * [`band`] finds the rows the line occupies on clear-floor frames, to
+//!   choose the stripe.
 //! * [`range`] turns line rows into distances (the 2010 paper's
 //!   `D = h / tan(pfc·rpc + ro)`, or a laser pitched at the floor), fits the
 //!   model to measured points, and tells obstacles (nearer) from holes.
 //! * [`decide`] turns it into forward / left / right / stop.
+//! * [`drive`] puts the decision on pins (`embedded-hal` 1.0): steering
+//!   and the laser, with one safe state.
+//! * [`strobe`] pairs lit and dark frames when the laser is strobed for
+//!   ambient rejection, and drops pairs the switch spoiled.
 //!
 //! [`Detector`] ties them together and owns every buffer.
 //!
@@ -65,11 +71,13 @@ pub mod band;
 pub mod config;
 pub mod decide;
 pub mod detector;
+pub mod drive;
 pub mod label;
 pub mod line;
 pub mod pixel;
 pub mod range;
 pub mod runs;
+pub mod strobe;
 pub mod threshold;
 
 pub use config::{Config, ConfigError, Span, Threshold};

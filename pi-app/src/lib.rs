@@ -5,6 +5,7 @@
 //! This is not a published API: the items are the app's own internals.
 #![allow(missing_docs)]
 
+pub mod config_file;
 pub mod frames;
 pub mod options;
 pub mod ranges;

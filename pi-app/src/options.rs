@@ -74,6 +74,25 @@ pub fn parse_fractions(flag: &str, s: &str) -> Result<(f32, f32)> {
     Ok((a, b))
 }
 
+/// A frame size `WxH` (`--size`), each side 1..=4096.
+pub fn parse_size(s: &str) -> Result<(u32, u32)> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .with_context(|| format!("--size {s:?}: expected WxH, e.g. 640x480"))?;
+    let w: u32 = w
+        .trim()
+        .parse()
+        .map_err(|_| anyhow::anyhow!("--size {s:?}: width {w:?} is not a number"))?;
+    let h: u32 = h
+        .trim()
+        .parse()
+        .map_err(|_| anyhow::anyhow!("--size {s:?}: height {h:?} is not a number"))?;
+    if w == 0 || h == 0 || w > 4096 || h > 4096 {
+        bail!("--size {s:?}: width and height must be in 1..=4096");
+    }
+    Ok((w, h))
+}
+
 pub fn parse_channel(s: &str) -> Result<Channel> {
     Ok(match s {
         "red" => Channel::Red,

@@ -233,7 +233,6 @@ fn corridor_outside_the_frame() {
 }
 
 #[test]
-#[ignore = "needs the TOML --config file (DESIGN.md §4)"]
 fn config_file_with_an_unknown_key() {
     let dir = tempfile::tempdir().unwrap();
     let g = write_image(dir.path(), "a.png", &good_image(64, 48), ImageFormat::Png);
