@@ -1,0 +1,200 @@
+#!/usr/bin/env bash
+# The live-path tests: boots Debian's own kernel under QEMU (TCG) with a tiny
+# busybox initramfs, loads the `vivid` V4L2 test driver, and runs the
+# scenarios in tests/vm/guest/scenarios.sh against it (capture, loop-back of
+# simulated laser frames, camera unplug, stalled stream). Results come back
+# over the serial console as `VMTEST PASS|FAIL|SKIP name detail` lines; this
+# script prints them and a closing `vm: N passed, M failed, K skipped` line,
+# and exits 1 if anything failed or the VM did not finish.
+#
+# Usage (from anywhere): bash tests/vm/run.sh
+# Environment:
+#   LASERLINE_VM_ONLY="a b"   run only these scenarios (names as printed)
+#   LASERLINE_VM_TIMEOUT=150  seconds before the VM is killed
+#   LASERLINE_VM_WORK=DIR     scratch dir (default target/vm)
+#   LASERLINE_VM_NO_INSTALL=1 never apt-get install; fail if something is missing
+#   LASERLINE_VM_VIVID_DEBUG=1  load vivid with vivid_debug=1 (messages in dmesg)
+#   LASERLINE_VM_REQUIRE_RUN=1  fail (instead of skip) when `laserline run` is absent
+set -euo pipefail
+
+ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
+WORK=${LASERLINE_VM_WORK:-$ROOT/target/vm}
+VM_TIMEOUT=${LASERLINE_VM_TIMEOUT:-150}
+TARGET=x86_64-unknown-linux-gnu
+T_START=$(date +%s)
+
+log() { echo "vm: $*" >&2; }
+# A harness failure still ends with the summary line, so CI shows it plainly.
+die() {
+    echo "vm: error: $*" >&2
+    echo "vm: 0 passed, 1 failed"
+    exit 1
+}
+
+# --- 1. host packages -------------------------------------------------------
+find_kernel() {
+    # The newest installed kernel whose modules include vivid.
+    local k ver
+    for k in $(ls -1 /boot/vmlinuz-* 2>/dev/null | sort -rV); do
+        ver=${k#/boot/vmlinuz-}
+        if [ -r "/lib/modules/$ver/modules.dep" ] &&
+            grep -qE '/vivid\.ko(\.[a-z]+)?:' "/lib/modules/$ver/modules.dep"; then
+            echo "$ver"
+            return 0
+        fi
+    done
+    return 1
+}
+
+# Only static programs run in an initramfs with no libc in it; a dynamic one
+# has "lib => path" lines in ldd's answer.
+is_static() { [ -x "$1" ] && ! LC_ALL=C ldd "$1" 2>&1 | grep -q '=>'; }
+
+busybox_static() {
+    local b
+    for b in /bin/busybox /usr/bin/busybox; do
+        if is_static "$b"; then
+            echo "$b"
+            return 0
+        fi
+    done
+    return 1
+}
+
+need_install=()
+command -v qemu-system-x86_64 >/dev/null || need_install+=(qemu-system-x86)
+command -v cpio >/dev/null || need_install+=(cpio)
+busybox_static >/dev/null || need_install+=(busybox-static)
+find_kernel >/dev/null || need_install+=(linux-image-amd64)
+if [ ${#need_install[@]} -gt 0 ]; then
+    if [ "${LASERLINE_VM_NO_INSTALL:-}" = 1 ] || [ "$(id -u)" != 0 ] || ! command -v apt-get >/dev/null; then
+        die "missing ${need_install[*]} (install with: apt-get install ${need_install[*]})"
+    fi
+    log "installing ${need_install[*]}"
+    export DEBIAN_FRONTEND=noninteractive
+    timeout 300 apt-get update -qq >&2 || die "apt-get update failed"
+    timeout 600 apt-get install -y -qq --no-install-recommends "${need_install[@]}" >&2 ||
+        die "apt-get install ${need_install[*]} failed"
+fi
+KVER=$(find_kernel) || die "no /boot/vmlinuz-* with vivid in /lib/modules/<version>/modules.dep"
+KERNEL=/boot/vmlinuz-$KVER
+MODDIR=/lib/modules/$KVER
+BUSYBOX=$(busybox_static) || die "no statically linked busybox (Debian package busybox-static)"
+[ -r "$KERNEL" ] || die "$KERNEL is not readable"
+log "kernel $KVER, busybox $BUSYBOX"
+
+# --- 2. static binaries -----------------------------------------------------
+export RUSTFLAGS="-C target-feature=+crt-static"
+cd "$ROOT"
+log "building vmprobe and laserline (static, release)"
+timeout 900 cargo build --release --quiet --target $TARGET \
+    --manifest-path tests/vm/probe/Cargo.toml --target-dir "$ROOT/target" >&2 ||
+    die "building tests/vm/probe failed"
+timeout 900 cargo build --release --quiet --target $TARGET -p laserline >&2 ||
+    die "building laserline failed"
+unset RUSTFLAGS
+BIN=$ROOT/target/$TARGET/release
+for b in vmprobe laserline; do
+    [ -x "$BIN/$b" ] || die "$BIN/$b was not built"
+    if ! is_static "$BIN/$b"; then
+        die "$BIN/$b is dynamically linked; it cannot run in the initramfs"
+    fi
+done
+HAVE_RUN=0
+if "$BIN/laserline" run --help >/dev/null 2>&1; then
+    HAVE_RUN=1
+elif [ "${LASERLINE_VM_REQUIRE_RUN:-}" = 1 ]; then
+    die "laserline has no 'run' subcommand"
+fi
+
+# --- 3. initramfs -----------------------------------------------------------
+rm -rf "$WORK/root"
+mkdir -p "$WORK/root"/{bin,dev,proc,sys,tmp,modules,tests}
+R=$WORK/root
+cp "$BUSYBOX" "$R/bin/busybox"
+cp "$BIN/vmprobe" "$BIN/laserline" "$R/bin/"
+# Debug info is no use in the guest and triples the image.
+if command -v strip >/dev/null; then strip "$R/bin/vmprobe" "$R/bin/laserline"; fi
+cp "$ROOT/tests/vm/guest/init" "$R/init"
+cp "$ROOT/tests/vm/guest/scenarios.sh" "$R/tests/"
+chmod +x "$R/init"
+
+# vivid and its dependencies in load order (a module after everything it
+# needs), from modules.dep; compressed modules are unpacked here so the
+# guest's busybox insmod needs no decompressor.
+declare -A DEPS=() SEEN=()
+while IFS= read -r line; do
+    mod=${line%%:*}
+    DEPS[$mod]=${line#*:}
+done < "$MODDIR/modules.dep"
+ORDER=()
+visit() {
+    local m=$1 d
+    [ -n "${SEEN[$m]:-}" ] && return 0
+    SEEN[$m]=1
+    [ -n "${DEPS[$m]+x}" ] || die "$m is not in $MODDIR/modules.dep"
+    for d in ${DEPS[$m]}; do visit "$d"; done
+    ORDER+=("$m")
+}
+VIVID=$(grep -oE '^[^:]*/vivid\.ko(\.[a-z]+)?' "$MODDIR/modules.dep" | head -n1)
+visit "$VIVID"
+: > "$R/modules/order"
+for m in "${ORDER[@]}"; do
+    base=$(basename "$m")
+    case "$base" in
+        *.ko) cp "$MODDIR/$m" "$R/modules/$base" ;;
+        *.ko.xz) xz -dc "$MODDIR/$m" > "$R/modules/${base%.xz}" || die "cannot unpack $m (xz)" ;;
+        *.ko.zst) zstd -qdc "$MODDIR/$m" > "$R/modules/${base%.zst}" || die "cannot unpack $m (zstd)" ;;
+        *.ko.gz) gzip -dc "$MODDIR/$m" > "$R/modules/${base%.gz}" || die "cannot unpack $m (gzip)" ;;
+        *) die "unknown module file $m" ;;
+    esac
+    base=${base%.xz}; base=${base%.zst}; base=${base%.gz}
+    echo "$base" >> "$R/modules/order"
+done
+log "modules: $(tr '\n' ' ' < "$R/modules/order")"
+
+cat > "$R/tests/config" <<EOF
+HAVE_RUN=$HAVE_RUN
+ONLY="${LASERLINE_VM_ONLY:-}"
+VIVID_DEBUG=${LASERLINE_VM_VIVID_DEBUG:-0}
+EOF
+(cd "$R" && find . -print0 | LC_ALL=C sort -z | cpio --null -o -H newc --quiet --owner=0:0) |
+    gzip -1 > "$WORK/initramfs.gz" || die "cpio of the initramfs failed"
+T_BUILT=$(date +%s)
+log "initramfs $(du -h "$WORK/initramfs.gz" | cut -f1), built in $((T_BUILT - T_START)) s"
+
+# --- 4. boot ----------------------------------------------------------------
+CONSOLE=$WORK/console.log
+log "booting (TCG, timeout ${VM_TIMEOUT}s); serial console in $CONSOLE"
+set +e
+timeout --kill-after=5 "$VM_TIMEOUT" qemu-system-x86_64 \
+    -accel tcg -m 512 -smp 1 -nographic -no-reboot \
+    -nodefaults -serial stdio -monitor none \
+    -kernel "$KERNEL" -initrd "$WORK/initramfs.gz" \
+    -append "console=ttyS0 quiet loglevel=3 panic=-1" \
+    < /dev/null 2>&1 | tr -d '\r' | sed -u 's/\x1b\[[0-9;?]*[a-zA-Z]//g; s/\x1bc//g' | tee "$CONSOLE" | grep --line-buffered -E '^(VMTEST|vmlog)' >&2
+QEMU_RC=${PIPESTATUS[0]}
+set -e
+T_END=$(date +%s)
+log "VM ran $((T_END - T_BUILT)) s (qemu exit $QEMU_RC)"
+
+# --- 5. summary -------------------------------------------------------------
+pass=$(grep -c '^VMTEST PASS ' "$CONSOLE" || true)
+fail=$(grep -c '^VMTEST FAIL ' "$CONSOLE" || true)
+skip=$(grep -c '^VMTEST SKIP ' "$CONSOLE" || true)
+if ! grep -q '^VMTEST END' "$CONSOLE"; then
+    if [ "$QEMU_RC" = 124 ] || [ "$QEMU_RC" = 137 ]; then
+        log "the VM did not finish within ${VM_TIMEOUT}s; last console lines:"
+    else
+        log "the VM stopped before the scenarios ended; last console lines:"
+    fi
+    tail -n 30 "$CONSOLE" >&2
+    fail=$((fail + 1))
+fi
+if [ "$pass" = 0 ] && [ "$fail" = 0 ]; then
+    log "no scenario ran"
+    fail=1
+fi
+grep -E '^VMTEST (PASS|FAIL|SKIP) ' "$CONSOLE" | sed 's/^VMTEST /  /'
+echo "vm: $pass passed, $fail failed, $skip skipped"
+[ "$fail" = 0 ]
