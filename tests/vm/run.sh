@@ -12,6 +12,7 @@
 #   LASERLINE_VM_ONLY="a b"   run only these scenarios (names as printed)
 #   LASERLINE_VM_TIMEOUT=150  seconds before the VM is killed
 #   LASERLINE_VM_WORK=DIR     scratch dir (default target/vm)
+#   LASERLINE_VM_LASERLINE=FILE  use this static laserline instead of building one
 #   LASERLINE_VM_NO_INSTALL=1 never apt-get install; fail if something is missing
 #   LASERLINE_VM_VIVID_DEBUG=1  load vivid with vivid_debug=1 (messages in dmesg)
 #   LASERLINE_VM_REQUIRE_RUN=1  fail (instead of skip) when `laserline run` is absent
@@ -90,29 +91,61 @@ log "building vmprobe and laserline (static, release)"
 timeout 900 cargo build --release --quiet --target $TARGET \
     --manifest-path tests/vm/probe/Cargo.toml --target-dir "$ROOT/target" >&2 ||
     die "building tests/vm/probe failed"
-timeout 900 cargo build --release --quiet --target $TARGET -p laserline >&2 ||
-    die "building laserline failed"
-unset RUSTFLAGS
 BIN=$ROOT/target/$TARGET/release
-for b in vmprobe laserline; do
-    [ -x "$BIN/$b" ] || die "$BIN/$b was not built"
-    if ! is_static "$BIN/$b"; then
-        die "$BIN/$b is dynamically linked; it cannot run in the initramfs"
-    fi
+PROBE=$BIN/vmprobe
+LASERLINE=${LASERLINE_VM_LASERLINE:-}
+if [ -z "$LASERLINE" ]; then
+    timeout 900 cargo build --release --quiet --target $TARGET -p laserline >&2 ||
+        die "building laserline failed"
+    LASERLINE=$BIN/laserline
+fi
+unset RUSTFLAGS
+for b in "$PROBE" "$LASERLINE"; do
+    [ -x "$b" ] || die "$b was not built"
+    is_static "$b" || die "$b is dynamically linked; it cannot run in the initramfs"
 done
 HAVE_RUN=0
-if "$BIN/laserline" run --help >/dev/null 2>&1; then
+if "$LASERLINE" run --help >/dev/null 2>&1; then
     HAVE_RUN=1
 elif [ "${LASERLINE_VM_REQUIRE_RUN:-}" = 1 ]; then
     die "laserline has no 'run' subcommand"
 fi
 
-# --- 3. initramfs -----------------------------------------------------------
+# --- 3. expected decisions of the loop-back frames -------------------------
+# The frames the guest writes into vivid's output node are rendered here as
+# PPM and given to `laserline replay` (eight times each, so any hysteresis
+# has settled): what it decides is what `run` must decide on the same
+# content looped back through the driver. Separately the decisions are
+# checked against what the patterns were drawn to mean.
+HOST_RESULTS=()
+EXPECT=""
+mkdir -p "$WORK/frames"
+for p in clear gap-left none; do
+    "$PROBE" render 640x480 "$p" "$WORK/frames/$p.ppm" || die "vmprobe render $p failed"
+    d=$("$LASERLINE" replay $(for _ in 1 2 3 4 5 6 7 8; do echo "$WORK/frames/$p.ppm"; done) |
+        tail -n1 | sed -n 's/.*"decision":"\([a-z]*\)".*/\1/p')
+    [ -n "$d" ] || die "laserline replay gave no decision for $WORK/frames/$p.ppm"
+    case "$p" in
+        clear) want=forward ;;    # an unbroken floor line
+        gap-left) want=right ;;   # line missing over the corridor's left half
+        none) want=stop ;;        # no line at all
+    esac
+    if [ "$d" = "$want" ]; then
+        HOST_RESULTS+=("PASS host_pattern_$p replay decides $d, as drawn")
+    else
+        HOST_RESULTS+=("FAIL host_pattern_$p replay decides $d, the pattern was drawn to mean $want")
+    fi
+    EXPECT="$EXPECT ${p}=$d"
+done
+for r in "${HOST_RESULTS[@]}"; do echo "VMTEST $r" >&2; done
+
+# --- 4. initramfs -----------------------------------------------------------
 rm -rf "$WORK/root"
 mkdir -p "$WORK/root"/{bin,dev,proc,sys,tmp,modules,tests}
 R=$WORK/root
 cp "$BUSYBOX" "$R/bin/busybox"
-cp "$BIN/vmprobe" "$BIN/laserline" "$R/bin/"
+cp "$PROBE" "$R/bin/vmprobe"
+cp "$LASERLINE" "$R/bin/laserline"
 # Debug info is no use in the guest and triples the image.
 if command -v strip >/dev/null; then strip "$R/bin/vmprobe" "$R/bin/laserline"; fi
 cp "$ROOT/tests/vm/guest/init" "$R/init"
@@ -155,6 +188,7 @@ log "modules: $(tr '\n' ' ' < "$R/modules/order")"
 
 cat > "$R/tests/config" <<EOF
 HAVE_RUN=$HAVE_RUN
+EXPECT="$EXPECT"
 ONLY="${LASERLINE_VM_ONLY:-}"
 VIVID_DEBUG=${LASERLINE_VM_VIVID_DEBUG:-0}
 EOF
@@ -163,7 +197,7 @@ EOF
 T_BUILT=$(date +%s)
 log "initramfs $(du -h "$WORK/initramfs.gz" | cut -f1), built in $((T_BUILT - T_START)) s"
 
-# --- 4. boot ----------------------------------------------------------------
+# --- 5. boot ----------------------------------------------------------------
 CONSOLE=$WORK/console.log
 log "booting (TCG, timeout ${VM_TIMEOUT}s); serial console in $CONSOLE"
 set +e
@@ -178,23 +212,26 @@ set -e
 T_END=$(date +%s)
 log "VM ran $((T_END - T_BUILT)) s (qemu exit $QEMU_RC)"
 
-# --- 5. summary -------------------------------------------------------------
-pass=$(grep -c '^VMTEST PASS ' "$CONSOLE" || true)
-fail=$(grep -c '^VMTEST FAIL ' "$CONSOLE" || true)
-skip=$(grep -c '^VMTEST SKIP ' "$CONSOLE" || true)
+# --- 6. summary -------------------------------------------------------------
+finished=1
 if ! grep -q '^VMTEST END' "$CONSOLE"; then
+    finished=0
     if [ "$QEMU_RC" = 124 ] || [ "$QEMU_RC" = 137 ]; then
         log "the VM did not finish within ${VM_TIMEOUT}s; last console lines:"
     else
         log "the VM stopped before the scenarios ended; last console lines:"
     fi
     tail -n 30 "$CONSOLE" >&2
-    fail=$((fail + 1))
 fi
-if [ "$pass" = 0 ] && [ "$fail" = 0 ]; then
-    log "no scenario ran"
-    fail=1
-fi
-grep -E '^VMTEST (PASS|FAIL|SKIP) ' "$CONSOLE" | sed 's/^VMTEST /  /'
+RESULTS=$WORK/results.txt
+{
+    printf 'VMTEST %s\n' "${HOST_RESULTS[@]}"
+    grep -E '^VMTEST (PASS|FAIL|SKIP) ' "$CONSOLE" || true
+    [ $finished = 1 ] || echo "VMTEST FAIL vm did not finish (qemu exit $QEMU_RC)"
+} > "$RESULTS"
+pass=$(grep -c '^VMTEST PASS ' "$RESULTS" || true)
+fail=$(grep -c '^VMTEST FAIL ' "$RESULTS" || true)
+skip=$(grep -c '^VMTEST SKIP ' "$RESULTS" || true)
+sed 's/^VMTEST /  /' "$RESULTS"
 echo "vm: $pass passed, $fail failed, $skip skipped"
 [ "$fail" = 0 ]

@@ -97,7 +97,203 @@ sc_probe_loop() {
     fi
 }
 
-SCENARIOS="probe_capture probe_loop"
+# --- laserline run ----------------------------------------------------------
+
+# Frame lines carry "seq"; event lines (watchdog, device_lost, ...) do not.
+frame_lines() { grep '"seq":' "$1"; }
+decisions() { frame_lines "$1" | sed -n 's/.*"decision":"\([a-z]*\)".*/\1/p'; }
+
+need_run() {
+    [ "$HAVE_RUN" = 1 ] && return 0
+    skip "$1" "this laserline has no 'run' subcommand"
+    return 1
+}
+
+# Starts `laserline run "$@"` in the background, its stdout time-stamped by
+# `vmprobe stamp` (boot clock, ms) into /tmp/run.txt, stderr in /tmp/run.err;
+# sets $lpid.
+start_run() {
+    rm -f /tmp/run.fifo /tmp/run.txt /tmp/run.err
+    mkfifo /tmp/run.fifo
+    vmprobe stamp < /tmp/run.fifo > /tmp/run.txt &
+    stamper=$!
+    laserline run "$@" > /tmp/run.fifo 2> /tmp/run.err &
+    lpid=$!
+}
+
+# Waits up to $3 s until /tmp/run.txt has $1 or more lines matching $2.
+wait_lines() {
+    i=0
+    while [ $i -lt $(($3 * 10)) ]; do
+        [ "$(grep -c "$2" /tmp/run.txt 2>/dev/null)" -ge "$1" ] && return 0
+        kill -0 "$lpid" 2>/dev/null || return 1
+        usleep 100000
+        i=$((i + 1))
+    done
+    return 1
+}
+
+# Stops laserline with SIGINT; sets $lrc to its exit status.
+stop_run() {
+    kill -INT "$lpid" 2>/dev/null
+    wait "$lpid"
+    lrc=$?
+    wait "$stamper" 2>/dev/null
+}
+
+# The stamp (ms) of the first line in /tmp/run.txt at or after $1 ms that
+# matches $2.
+stamp_of() {
+    awk -v t="$1" -v re="$2" '$1 >= t && $0 ~ re { print $1; exit }' /tmp/run.txt
+}
+
+# The watchdog limit laserline chose, from its stderr ("watchdog N ms").
+watchdog_ms() { sed -n 's/.*watchdog \([0-9]*\) ms.*/\1/p' /tmp/run.err | head -n1; }
+
+# 1. `run` captures N frames in YUYV and in RGB24, one JSON line each, exit 0.
+sc_run_capture() {
+    need_run run_capture || return
+    cap=$(node vid-cap) || { fail run_capture "no vivid capture node"; return; }
+    n=6
+    for f in yuyv rgb3; do
+        laserline run --device "$cap" --size 640x480 --format $f --fps 5 --frames $n \
+            > /tmp/run.txt 2> /tmp/run.err
+        rc=$?
+        frames=$(frame_lines /tmp/run.txt | wc -l)
+        decided=$(decisions /tmp/run.txt | grep -cE '^(forward|left|right|stop)$')
+        notjson=$(grep -cv '^{.*}$' /tmp/run.txt)
+        faults=$(grep -c '"fault"' /tmp/run.txt)
+        say "$f: exit $rc, $frames frame lines, $decided decisions, $faults faults; $(tail -n1 /tmp/run.err)"
+        if [ $rc != 0 ] || [ "$frames" != $n ] || [ "$decided" != $n ] || [ "$notjson" != 0 ] || [ "$faults" != 0 ]; then
+            show /tmp/run.txt 8; show /tmp/run.err 5
+            fail run_capture "$f: exit $rc, $frames of $n frame lines, $decided decisions, $notjson non-JSON lines, $faults faults"
+            return
+        fi
+    done
+    pass run_capture "$n frames each of 640x480 yuyv and rgb3 from $cap, one JSON line each, exit 0"
+}
+
+# 2. Loop-back: simulated laser frames written to vivid's output node come
+# back on the capture node; `run` must decide what `replay` decided on the
+# same frames on the host ($EXPECT).
+sc_run_loopback() {
+    need_run run_loopback || return
+    loop_setup 2>/tmp/err.txt || { fail run_loopback "setup: $(cat /tmp/err.txt)"; return; }
+    summary=
+    for pe in $EXPECT; do
+        p=${pe%%=*}; want=${pe#*=}
+        if ! start_writer "$p"; then
+            show /tmp/writer.txt; loop_teardown
+            fail run_loopback "$p: writer did not start"; return
+        fi
+        # HDMI input: vivid runs it at 60 fps whatever is asked, which TCG
+        # cannot keep; the watchdog is not under test here.
+        laserline run --device "$cap" --size 640x480 --format yuyv --frames 8 \
+            --watchdog-ms 3000 > /tmp/run.txt 2> /tmp/run.err
+        rc=$?
+        kill "$writer" 2>/dev/null; wait "$writer" 2>/dev/null; writer=
+        # The last three frames, once any hysteresis has settled.
+        got=$(decisions /tmp/run.txt | tail -n 3 | tr '\n' ' ')
+        say "$p: want $want, got $(decisions /tmp/run.txt | tr '\n' ' ')(exit $rc)"
+        if [ $rc != 0 ] || [ "$got" != "$want $want $want " ]; then
+            show /tmp/run.txt 4; show /tmp/run.err 4
+            loop_teardown
+            fail run_loopback "$p: want $want, last three frames: ${got:-none} (exit $rc)"
+            return
+        fi
+        summary="$summary $p->$want"
+    done
+    loop_teardown
+    pass run_loopback "looped frames decided as replay decided them:$summary"
+}
+
+# 3. Unplug while streaming: stop within two frame periods, retries while
+# gone, resumes when the device is bound again, clean exit on SIGINT.
+sc_run_unplug() {
+    need_run run_unplug || return
+    cap=$(node vid-cap) || { fail run_unplug "no vivid capture node"; return; }
+    start_run --device "$cap" --size 640x480 --format yuyv --fps 5
+    if ! wait_lines 3 '"seq":' 15; then
+        show /tmp/run.txt 5; show /tmp/run.err 5; stop_run
+        fail run_unplug "no frames before the unplug"; return
+    fi
+    wd=$(watchdog_ms)
+    t0=$(vmprobe now)
+    echo vivid.0 > /sys/bus/platform/drivers/vivid/unbind
+    if ! wait_lines 1 device_lost 5; then
+        show /tmp/run.txt 5; show /tmp/run.err 5; stop_run
+        echo vivid.0 > /sys/bus/platform/drivers/vivid/bind
+        fail run_unplug "no device_lost line within 5 s of the unbind"; return
+    fi
+    t1=$(stamp_of "$t0" '"decision":"stop"')
+    # Gone for a while: laserline must keep retrying, not exit.
+    sleep 2
+    alive=0; kill -0 "$lpid" 2>/dev/null && alive=1
+    after_lost=$(awk '/device_lost/ { on = 1; next } on && /"seq":/' /tmp/run.txt | wc -l)
+    t2=$(vmprobe now)
+    echo vivid.0 > /sys/bus/platform/drivers/vivid/bind
+    back=0; wait_lines 1 device_back 15 && back=1
+    resumed=0
+    if [ $back = 1 ]; then
+        nb=$(awk '/device_back/ { on = 1; next } on && /"seq":/' /tmp/run.txt | wc -l)
+        i=0
+        while [ "$nb" -lt 2 ] && [ $i -lt 100 ]; do
+            usleep 100000; i=$((i + 1))
+            nb=$(awk '/device_back/ { on = 1; next } on && /"seq":/' /tmp/run.txt | wc -l)
+        done
+        [ "$nb" -ge 2 ] && resumed=1
+    fi
+    tb=$(stamp_of "$t2" device_back)
+    stop_run
+    shutdown=$(grep -c '"shutdown"' /tmp/run.txt)
+    dt=$(( ${t1:-999999} - t0 ))
+    say "unplug->stop ${dt} ms (watchdog ${wd:-?} ms), alive while gone: $alive, frames while gone: $after_lost, bind->back $(( ${tb:-999999} - t2 )) ms, resumed: $resumed, exit $lrc"
+    if [ -z "$wd" ] || [ "$dt" -gt "$wd" ] || [ $alive != 1 ] || [ "$after_lost" != 0 ] ||
+        [ $back != 1 ] || [ $resumed != 1 ] || [ "$lrc" != 0 ] || [ "$shutdown" != 1 ]; then
+        show /tmp/run.txt 12; show /tmp/run.err 5
+        fail run_unplug "unplug->stop ${dt} ms (limit ${wd:-?}), retrying $alive, back $back, resumed $resumed, exit $lrc, shutdown lines $shutdown"
+        return
+    fi
+    pass run_unplug "stop ${dt} ms after the unbind (two frame periods: $wd ms), retried, resumed after bind, exit 0 on SIGINT"
+}
+
+# 4. A stalled stream (vivid drops every buffer): the watchdog says stop
+# within two frame periods of the last frame; frames come back when the
+# drops end.
+sc_run_stall() {
+    need_run run_stall || return
+    cap=$(node vid-cap) || { fail run_stall "no vivid capture node"; return; }
+    start_run --device "$cap" --size 640x480 --format yuyv --fps 5
+    if ! wait_lines 3 '"seq":' 15; then
+        show /tmp/run.txt 5; show /tmp/run.err 5; stop_run
+        fail run_stall "no frames before the stall"; return
+    fi
+    wd=$(watchdog_ms)
+    t0=$(vmprobe now)
+    vmprobe ctrl "$cap" "Percentage of Dropped Buffers" 100 > /dev/null
+    wait_lines 1 '"watchdog"' 5
+    t1=$(stamp_of "$t0" '"watchdog"')
+    # The last frame before the watchdog line, and the line's decision.
+    tl=$(awk -v t="${t1:-0}" '$1 <= t && /"seq":/ { s = $1 } END { print s }' /tmp/run.txt)
+    wline=$(grep '"watchdog"' /tmp/run.txt | head -n1)
+    vmprobe ctrl "$cap" "Percentage of Dropped Buffers" 0 > /dev/null
+    back=0; wait_lines 1 frames_back 10 && back=1
+    stop_run
+    gap=$(( ${t1:-999999} - ${tl:-0} ))
+    say "last frame->watchdog ${gap} ms (limit ${wd:-?} ms), frames back: $back, exit $lrc"
+    # One frame period of slack on top of the limit: the watchdog polls, and
+    # the guest's scheduler under TCG is coarse.
+    slack=$(( ${wd:-0} / 2 ))
+    if [ -z "$wd" ] || [ -z "$t1" ] || [ "$gap" -gt $((wd + slack)) ] ||
+        ! echo "$wline" | grep -q '"decision":"stop"' || [ $back != 1 ] || [ "$lrc" != 0 ]; then
+        show /tmp/run.txt 10; show /tmp/run.err 5
+        fail run_stall "last frame->watchdog ${gap} ms (limit ${wd:-?}+$slack), stop: $(echo "$wline" | grep -c stop), back $back, exit $lrc"
+        return
+    fi
+    pass run_stall "watchdog stop ${gap} ms after the last frame (limit $wd ms), frames back after the stall, exit 0"
+}
+
+SCENARIOS="probe_capture probe_loop run_capture run_loopback run_unplug run_stall"
 
 run_all() {
     set -o pipefail
