@@ -133,6 +133,31 @@ wait_lines() {
     return 1
 }
 
+# Frame lines after the first line matching $1.
+frames_after() { awk -v re="$1" '$0 ~ re { on = 1; next } on && /"seq":/' /tmp/run.txt | wc -l; }
+
+# Waits up to $2 s for $3 frame lines after the first line matching $1.
+wait_frames_after() {
+    i=0
+    while [ "$(frames_after "$1")" -lt "$3" ]; do
+        [ $i -ge $(($2 * 10)) ] && return 1
+        kill -0 "$lpid" 2>/dev/null || return 1
+        usleep 100000; i=$((i + 1))
+    done
+}
+
+# The laser pin, when this laserline can simulate its GPIO (`--gpio-mock
+# DIR`: each pin a file DIR/<BCM> holding 0 or 1). Without it the laser
+# checks are reported as skipped.
+LASER_PIN=17
+gpio_args() {
+    if laserline run --help 2>/dev/null | grep -q -- '--gpio-mock'; then
+        rm -rf /tmp/gpio; mkdir -p /tmp/gpio
+        echo "--laser-pin $LASER_PIN --gpio-mock /tmp/gpio"
+    fi
+}
+laser() { cat "/tmp/gpio/$LASER_PIN" 2>/dev/null || echo "?"; }
+
 # Stops laserline with SIGINT; sets $lrc to its exit status.
 stop_run() {
     kill -INT "$lpid" 2>/dev/null
@@ -207,55 +232,98 @@ sc_run_loopback() {
     pass run_loopback "looped frames decided as replay decided them:$summary"
 }
 
-# 3. Unplug while streaming: stop within two frame periods, retries while
-# gone, resumes when the device is bound again, clean exit on SIGINT.
-sc_run_unplug() {
-    need_run run_unplug || return
-    cap=$(node vid-cap) || { fail run_unplug "no vivid capture node"; return; }
-    start_run --device "$cap" --size 640x480 --format yuyv --fps 5
+# 3. The camera vanishes while streaming. $1 names the variant:
+#   unbind   sysfs unbind of vivid.0, later bind (a hot unplug);
+#   rmmod    unbind, rmmod vivid, later insmod vivid (the driver goes away);
+#   disconnect  vivid's "Disconnect" control (a USB-style disconnect that
+#            ends when every handle is closed: laserline must close and
+#            reopen).
+# Checks: a stop line within two frame periods, laser pin off, no frames
+# while gone, still running and retrying, back and streaming again after the
+# device returns, exit 0 on SIGINT.
+unplug() {
+    v=$1; name=run_$1
+    cap=$(node vid-cap) || { fail $name "no vivid capture node"; return; }
+    gpio=$(gpio_args)
+    start_run --device "$cap" --size 640x480 --format yuyv --fps 5 $gpio
     if ! wait_lines 3 '"seq":' 15; then
         show /tmp/run.txt 5; show /tmp/run.err 5; stop_run
-        fail run_unplug "no frames before the unplug"; return
+        fail $name "no frames before the unplug"; return
     fi
     wd=$(watchdog_ms)
+    laser_before=$(laser)
     t0=$(vmprobe now)
-    echo vivid.0 > /sys/bus/platform/drivers/vivid/unbind
+    case $v in
+        unbind|rmmod) echo vivid.0 > /sys/bus/platform/drivers/vivid/unbind ;;
+        disconnect) vmprobe ctrl "$cap" "Disconnect" press > /dev/null ;;
+    esac
     if ! wait_lines 1 device_lost 5; then
         show /tmp/run.txt 5; show /tmp/run.err 5; stop_run
-        echo vivid.0 > /sys/bus/platform/drivers/vivid/bind
-        fail run_unplug "no device_lost line within 5 s of the unbind"; return
+        [ $v = disconnect ] || echo vivid.0 > /sys/bus/platform/drivers/vivid/bind
+        fail $name "no device_lost line within 5 s"; return
     fi
     t1=$(stamp_of "$t0" '"decision":"stop"')
-    # Gone for a while: laserline must keep retrying, not exit.
-    sleep 2
-    alive=0; kill -0 "$lpid" 2>/dev/null && alive=1
-    after_lost=$(awk '/device_lost/ { on = 1; next } on && /"seq":/' /tmp/run.txt | wc -l)
-    t2=$(vmprobe now)
-    echo vivid.0 > /sys/bus/platform/drivers/vivid/bind
-    back=0; wait_lines 1 device_back 15 && back=1
-    resumed=0
-    if [ $back = 1 ]; then
-        nb=$(awk '/device_back/ { on = 1; next } on && /"seq":/' /tmp/run.txt | wc -l)
+    laser_lost=$(laser)
+    gone_ok=1
+    if [ $v = rmmod ]; then
+        # The module can go once laserline has closed its handle on the dead
+        # node (it may wait out a retry backoff first).
         i=0
-        while [ "$nb" -lt 2 ] && [ $i -lt 100 ]; do
-            usleep 100000; i=$((i + 1))
-            nb=$(awk '/device_back/ { on = 1; next } on && /"seq":/' /tmp/run.txt | wc -l)
+        until rmmod vivid 2> /tmp/err.txt; do
+            i=$((i + 1))
+            if [ $i -ge 50 ]; then
+                gone_ok=0; say "rmmod vivid for 5 s: $(cat /tmp/err.txt)"; break
+            fi
+            usleep 100000
         done
-        [ "$nb" -ge 2 ] && resumed=1
+        [ $gone_ok = 1 ] && say "rmmod vivid after $((i * 100)) ms"
     fi
+    if [ $v != disconnect ]; then
+        # Gone for a while: laserline must keep retrying, not exit.
+        sleep 2
+    fi
+    alive=0; kill -0 "$lpid" 2>/dev/null && alive=1
+    # When the device returns: now, or (disconnect) as soon as laserline has
+    # closed its handle, which may already have happened.
+    t2=$(vmprobe now)
+    [ $v = disconnect ] && t2=$t0
+    case $v in
+        unbind) echo vivid.0 > /sys/bus/platform/drivers/vivid/bind ;;
+        rmmod) if [ $gone_ok = 1 ]; then
+                   load_vivid 2> /tmp/err.txt || { gone_ok=0; say "insmod vivid: $(cat /tmp/err.txt)"; }
+               else
+                   echo vivid.0 > /sys/bus/platform/drivers/vivid/bind
+               fi ;;
+    esac
+    # Frames seen while gone: between device_lost and device_back.
+    back=0; wait_lines 1 device_back 15 && back=1
+    gone_frames=$(awk '/device_lost/ { on = 1; next } /device_back/ { on = 0 } on && /"seq":/' /tmp/run.txt | wc -l)
+    resumed=0; [ $back = 1 ] && wait_frames_after device_back 10 2 && resumed=1
+    laser_back=$(laser)
     tb=$(stamp_of "$t2" device_back)
     stop_run
+    laser_end=$(laser)
     shutdown=$(grep -c '"shutdown"' /tmp/run.txt)
     dt=$(( ${t1:-999999} - t0 ))
-    say "unplug->stop ${dt} ms (watchdog ${wd:-?} ms), alive while gone: $alive, frames while gone: $after_lost, bind->back $(( ${tb:-999999} - t2 )) ms, resumed: $resumed, exit $lrc"
-    if [ -z "$wd" ] || [ "$dt" -gt "$wd" ] || [ $alive != 1 ] || [ "$after_lost" != 0 ] ||
+    say "$v: ->stop ${dt} ms (limit ${wd:-?} ms), alive while gone $alive, frames while gone $gone_frames, ->back $(( ${tb:-999999} - t2 )) ms, resumed $resumed, exit $lrc, laser $laser_before/$laser_lost/$laser_back/$laser_end"
+    if [ -z "$wd" ] || [ "$dt" -gt "$wd" ] || [ $alive != 1 ] || [ "$gone_frames" != 0 ] || [ $gone_ok != 1 ] ||
         [ $back != 1 ] || [ $resumed != 1 ] || [ "$lrc" != 0 ] || [ "$shutdown" != 1 ]; then
         show /tmp/run.txt 12; show /tmp/run.err 5
-        fail run_unplug "unplug->stop ${dt} ms (limit ${wd:-?}), retrying $alive, back $back, resumed $resumed, exit $lrc, shutdown lines $shutdown"
+        fail $name "->stop ${dt} ms (limit ${wd:-?}), retrying $alive, frames while gone $gone_frames, back $back, resumed $resumed, exit $lrc, shutdown lines $shutdown"
         return
     fi
-    pass run_unplug "stop ${dt} ms after the unbind (two frame periods: $wd ms), retried, resumed after bind, exit 0 on SIGINT"
+    if [ -z "$gpio" ]; then
+        skip ${name}_laser "laserline run has no --gpio-mock, the laser pin cannot be watched"
+    elif [ "$laser_before$laser_lost$laser_back$laser_end" = 1010 ]; then
+        pass ${name}_laser "laser pin on, off when lost, on when back, off at exit"
+    else
+        fail ${name}_laser "laser pin before/lost/back/exit: $laser_before/$laser_lost/$laser_back/$laser_end, want 1/0/1/0"
+    fi
+    pass $name "stop ${dt} ms after the $v (two frame periods: $wd ms), retried, resumed, exit 0 on SIGINT"
 }
+sc_run_unbind() { need_run run_unbind && unplug unbind; }
+sc_run_rmmod() { need_run run_rmmod && unplug rmmod; }
+sc_run_disconnect() { need_run run_disconnect && unplug disconnect; }
 
 # 4. A stalled stream (vivid drops every buffer): the watchdog says stop
 # within two frame periods of the last frame; frames come back when the
@@ -293,7 +361,24 @@ sc_run_stall() {
     pass run_stall "watchdog stop ${gap} ms after the last frame (limit $wd ms), frames back after the stall, exit 0"
 }
 
-SCENARIOS="probe_capture probe_loop run_capture run_loopback run_unplug run_stall"
+SCENARIOS="probe_capture probe_loop run_capture run_loopback run_unbind run_rmmod run_disconnect run_stall"
+
+load_vivid() {
+    insmod /modules/vivid.ko n_devs=1 node_types=0x101 vivid_debug=${VIVID_DEBUG:-0}
+}
+
+# Puts vivid back (loaded, bound, capture node present) if a scenario left
+# it otherwise, so one failure does not cascade.
+ensure_vivid() {
+    node vid-cap > /dev/null && return 0
+    [ -d /sys/module/vivid ] || load_vivid
+    [ -e /sys/bus/platform/drivers/vivid/vivid.0 ] || echo vivid.0 > /sys/bus/platform/drivers/vivid/bind
+    i=0
+    until node vid-cap > /dev/null; do
+        [ $i -ge 20 ] && { say "vivid could not be restored"; return 1; }
+        usleep 100000; i=$((i + 1))
+    done
+}
 
 run_all() {
     set -o pipefail
@@ -301,6 +386,7 @@ run_all() {
         if [ -n "$ONLY" ] && ! echo " $ONLY " | grep -q " $s "; then
             continue
         fi
+        ensure_vivid
         say "scenario $s"
         # A scenario runs in a subshell under a time limit: a hang fails it,
         # not the whole VM; one that ends without a verdict fails too.
