@@ -10,7 +10,9 @@
 # Usage (from anywhere): bash tests/vm/run.sh
 # Environment:
 #   LASERLINE_VM_ONLY="a b"   run only these scenarios (names as printed)
-#   LASERLINE_VM_TIMEOUT=150  seconds before the VM is killed
+#   LASERLINE_VM_TIMEOUT=150  seconds (wall clock) before the VM is killed
+#   LASERLINE_VM_ICOUNT=0     QEMU -icount shift (guest ns per instruction =
+#                             2^shift; deterministic guest time), or off
 #   LASERLINE_VM_WORK=DIR     scratch dir (default target/vm)
 #   LASERLINE_VM_LASERLINE=FILE  use this static laserline instead of building one
 #   LASERLINE_VM_NO_INSTALL=1 never apt-get install; fail if something is missing
@@ -199,10 +201,19 @@ log "initramfs $(du -h "$WORK/initramfs.gz" | cut -f1), built in $((T_BUILT - T_
 
 # --- 5. boot ----------------------------------------------------------------
 CONSOLE=$WORK/console.log
+# Guest time from the instruction count (-icount): 2^shift ns per guest
+# instruction, idle time skipped. The frame periods, the watchdog and the
+# timings the scenarios check are then the same however loaded the host is.
+# Without it (LASERLINE_VM_ICOUNT=off) guest time is host time, and on a
+# loaded host the stop-within-two-frame-periods margins shrink.
+ICOUNT=
+if [ "${LASERLINE_VM_ICOUNT:-0}" != off ]; then
+    ICOUNT="-icount shift=${LASERLINE_VM_ICOUNT:-0},sleep=off"
+fi
 log "booting (TCG, timeout ${VM_TIMEOUT}s); serial console in $CONSOLE"
 set +e
 timeout --kill-after=5 "$VM_TIMEOUT" qemu-system-x86_64 \
-    -accel tcg -m 512 -smp 1 -nographic -no-reboot \
+    -accel tcg -m 512 -smp 1 -nographic -no-reboot $ICOUNT \
     -nodefaults -serial stdio -monitor none \
     -kernel "$KERNEL" -initrd "$WORK/initramfs.gz" \
     -append "console=ttyS0 quiet loglevel=3 panic=-1" \
