@@ -69,6 +69,9 @@ command -v qemu-system-x86_64 >/dev/null || need_install+=(qemu-system-x86)
 command -v cpio >/dev/null || need_install+=(cpio)
 busybox_static >/dev/null || need_install+=(busybox-static)
 find_kernel >/dev/null || need_install+=(linux-image-amd64)
+# The v4l crate runs bindgen at build time (libclang); static glibc needs libc.a.
+ldconfig -p 2>/dev/null | grep -q 'libclang.*\.so' || need_install+=(libclang-dev)
+[ -e /usr/lib/x86_64-linux-gnu/libc.a ] || need_install+=(libc6-dev)
 if [ ${#need_install[@]} -gt 0 ]; then
     if [ "${LASERLINE_VM_NO_INSTALL:-}" = 1 ] || [ "$(id -u)" != 0 ] || ! command -v apt-get >/dev/null; then
         die "missing ${need_install[*]} (install with: apt-get install ${need_install[*]})"
