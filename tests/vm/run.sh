@@ -127,7 +127,9 @@ EXPECT=""
 mkdir -p "$WORK/frames"
 for p in clear gap-left none; do
     "$PROBE" render 640x480 "$p" "$WORK/frames/$p.ppm" || die "vmprobe render $p failed"
-    d=$("$LASERLINE" replay $(for _ in 1 2 3 4 5 6 7 8; do echo "$WORK/frames/$p.ppm"; done) |
+    copies=()
+    for _ in 1 2 3 4 5 6 7 8; do copies+=("$WORK/frames/$p.ppm"); done
+    d=$("$LASERLINE" replay "${copies[@]}" |
         tail -n1 | sed -n 's/.*"decision":"\([a-z]*\)".*/\1/p')
     [ -n "$d" ] || die "laserline replay gave no decision for $WORK/frames/$p.ppm"
     case "$p" in
