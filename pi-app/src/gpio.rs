@@ -1,6 +1,10 @@
 //! GPIO through `rppal`, adapted to the kernel's `embedded-hal` drivers
 //! ([`laserline_kernel::drive`]). Without pin options nothing here runs and
 //! no GPIO is touched.
+//!
+//! `--gpio-mock DIR` puts every pin in a file instead (`DIR/<BCM>` holding
+//! `0` or `1`, or a PWM pin's duty in per mille), through the same drivers:
+//! so the pins can be watched where there is no Pi (tests, the VM).
 
 use anyhow::{anyhow, bail, Result};
 use clap::Args;
@@ -44,6 +48,10 @@ pub struct PinArgs {
     /// PWM duty of the inner motor in a turn, percent.
     #[arg(long, default_value_t = 20)]
     pub turn: u8,
+    /// Testing without a Pi: each pin is the file DIR/<BCM> holding 0 or 1
+    /// (a PWM pin: its duty in per mille) instead of a GPIO line.
+    #[arg(long, value_name = "DIR")]
+    pub gpio_mock: Option<std::path::PathBuf>,
 }
 
 /// The pin layout asked for, checked before any pin is touched.
@@ -193,21 +201,113 @@ fn take(gpio: &rppal::gpio::Gpio, pin: u8, role: &str) -> Result<rppal::gpio::Ou
     Ok(out)
 }
 
+/// A pin that is a file holding `0` or `1` (`--gpio-mock`); as a PWM
+/// channel it holds the duty in per mille.
+pub struct FilePin {
+    path: std::path::PathBuf,
+}
+
+#[derive(Debug)]
+pub struct FilePinError;
+impl embedded_hal::digital::Error for FilePinError {
+    fn kind(&self) -> embedded_hal::digital::ErrorKind {
+        embedded_hal::digital::ErrorKind::Other
+    }
+}
+impl embedded_hal::pwm::Error for FilePinError {
+    fn kind(&self) -> embedded_hal::pwm::ErrorKind {
+        embedded_hal::pwm::ErrorKind::Other
+    }
+}
+
+impl FilePin {
+    fn write(&self, v: &str) -> Result<(), FilePinError> {
+        std::fs::write(&self.path, v).map_err(|_| FilePinError)
+    }
+
+    /// Takes pin `pin` in `dir`, driven low (as a real pin is when taken).
+    fn take(dir: &std::path::Path, pin: u8, role: &str) -> Result<FilePin> {
+        let f = FilePin {
+            path: dir.join(pin.to_string()),
+        };
+        f.write("0")
+            .map_err(|_| anyhow!("--{role} {pin}: cannot write {}", f.path.display()))?;
+        Ok(f)
+    }
+}
+impl embedded_hal::digital::ErrorType for FilePin {
+    type Error = FilePinError;
+}
+impl embedded_hal::digital::OutputPin for FilePin {
+    fn set_low(&mut self) -> Result<(), FilePinError> {
+        self.write("0")
+    }
+    fn set_high(&mut self) -> Result<(), FilePinError> {
+        self.write("1")
+    }
+}
+impl embedded_hal::pwm::ErrorType for FilePin {
+    type Error = FilePinError;
+}
+impl embedded_hal::pwm::SetDutyCycle for FilePin {
+    fn max_duty_cycle(&self) -> u16 {
+        1000
+    }
+    fn set_duty_cycle(&mut self, duty: u16) -> Result<(), FilePinError> {
+        self.write(&duty.min(1000).to_string())
+    }
+}
+
 /// Opens the pins the options name; `(NoSteering, NoLaser)` when none.
 pub fn open(p: &PinArgs) -> Result<(DynSteer, DynLaser)> {
     let layout = p.layout()?;
     if layout == Layout::None && p.laser_pin.is_none() {
         return Ok((DynSteer(Box::new(NoSteering)), DynLaser(Box::new(NoLaser))));
     }
+    if let Some(dir) = &p.gpio_mock {
+        if !dir.is_dir() {
+            bail!("--gpio-mock {}: not a folder", dir.display());
+        }
+        return drivers(
+            p,
+            layout,
+            |n, role| FilePin::take(dir, n, role),
+            |n, role| FilePin::take(dir, n, role),
+        );
+    }
     let gpio = rppal::gpio::Gpio::new().map_err(|e| {
         anyhow!(
             "GPIO: cannot open the Raspberry Pi GPIO ({e}); this needs /dev/gpiomem on a Pi (add the user to the `gpio` group), or leave out the pin options"
         )
     })?;
+    drivers(
+        p,
+        layout,
+        |n, role| take(&gpio, n, role),
+        |n, role| {
+            Ok(SoftPwm {
+                pin: take(&gpio, n, role)?,
+                frequency: p.pwm_frequency,
+            })
+        },
+    )
+}
+
+/// The kernel's drivers over whatever pins `pin` and `pwm` take.
+fn drivers<P, W>(
+    p: &PinArgs,
+    layout: Layout,
+    mut pin: impl FnMut(u8, &str) -> Result<P>,
+    mut pwm: impl FnMut(u8, &str) -> Result<W>,
+) -> Result<(DynSteer, DynLaser)>
+where
+    P: embedded_hal::digital::OutputPin + Send + 'static,
+    W: embedded_hal::pwm::SetDutyCycle + Send + 'static,
+{
     let drive_err = |e: DriveError| anyhow!("GPIO: {e}");
     let laser: DynLaser = match p.laser_pin {
         Some(n) => DynLaser(Box::new(
-            Laser::new(take(&gpio, n, "laser-pin")?).map_err(drive_err)?,
+            Laser::new(pin(n, "laser-pin")?).map_err(drive_err)?,
         )),
         None => DynLaser(Box::new(NoLaser)),
     };
@@ -219,12 +319,12 @@ pub fn open(p: &PinArgs) -> Result<(DynSteer, DynLaser)> {
             right,
             stop,
         } => {
-            let f = take(&gpio, forward, "forward-pin")?;
-            let l = take(&gpio, left, "left-pin")?;
-            let r = take(&gpio, right, "right-pin")?;
+            let f = pin(forward, "forward-pin")?;
+            let l = pin(left, "left-pin")?;
+            let r = pin(right, "right-pin")?;
             match stop {
                 Some(s) => {
-                    let s = take(&gpio, s, "stop-pin")?;
+                    let s = pin(s, "stop-pin")?;
                     DynSteer(Box::new(PinSteering::new(f, l, r, s).map_err(drive_err)?))
                 }
                 None => DynSteer(Box::new(
@@ -233,14 +333,8 @@ pub fn open(p: &PinArgs) -> Result<(DynSteer, DynLaser)> {
             }
         }
         Layout::Pwm { left, right } => {
-            let l = SoftPwm {
-                pin: take(&gpio, left, "pwm-left")?,
-                frequency: p.pwm_frequency,
-            };
-            let r = SoftPwm {
-                pin: take(&gpio, right, "pwm-right")?,
-                frequency: p.pwm_frequency,
-            };
+            let l = pwm(left, "pwm-left")?;
+            let r = pwm(right, "pwm-right")?;
             let speeds = Speeds {
                 cruise: p.cruise,
                 turn_inner: p.turn,
@@ -294,6 +388,60 @@ mod tests {
             .unwrap_err()
             .to_string()
             .contains("--laser-pin 40"));
+    }
+
+    #[test]
+    fn mock_pins_are_files_driven_by_the_kernel_drivers() {
+        use laserline_kernel::drive::Outputs;
+        let dir = tempfile::tempdir().unwrap();
+        let p = PinArgs {
+            laser_pin: Some(17),
+            forward_pin: Some(5),
+            left_pin: Some(6),
+            right_pin: Some(13),
+            stop_pin: Some(19),
+            pwm_frequency: 1000.0,
+            gpio_mock: Some(dir.path().to_path_buf()),
+            ..PinArgs::default()
+        };
+        let pin = |n: u8| std::fs::read_to_string(dir.path().join(n.to_string())).unwrap();
+        let (steer, laser) = open(&p).unwrap();
+        // Taken low: laser off, nothing asserted.
+        assert_eq!([pin(17), pin(5), pin(6), pin(13)], ["0", "0", "0", "0"]);
+        let mut o = Outputs::new(steer, laser);
+        o.laser.set_laser(true).unwrap();
+        o.apply(Decision::Left).unwrap();
+        assert_eq!(
+            [pin(17), pin(5), pin(6), pin(13), pin(19)],
+            ["1", "0", "1", "0", "0"]
+        );
+        o.safe().unwrap();
+        assert_eq!(
+            [pin(17), pin(5), pin(6), pin(13), pin(19)],
+            ["0", "0", "0", "0", "1"]
+        );
+        // PWM pair: duty in per mille.
+        let q = PinArgs {
+            laser_pin: None,
+            pwm_left: Some(12),
+            pwm_right: Some(18),
+            pwm_frequency: 1000.0,
+            cruise: 60,
+            turn: 20,
+            gpio_mock: Some(dir.path().to_path_buf()),
+            ..PinArgs::default()
+        };
+        let (steer, laser) = open(&q).unwrap();
+        let mut o = Outputs::new(steer, laser);
+        o.apply(Decision::Forward).unwrap();
+        assert_eq!([pin(12), pin(18)], ["600", "600"]);
+        o.safe().unwrap();
+        assert_eq!([pin(12), pin(18)], ["0", "0"]);
+        let bad = PinArgs {
+            gpio_mock: Some(dir.path().join("nope")),
+            ..p
+        };
+        assert!(open(&bad).err().unwrap().to_string().contains("nope"));
     }
 
     #[test]
