@@ -14,8 +14,12 @@
 #   LASERLINE_VM_ICOUNT=0     QEMU -icount shift (guest ns per instruction =
 #                             2^shift; deterministic guest time), or off
 #   LASERLINE_VM_WORK=DIR     scratch dir (default target/vm)
-#   LASERLINE_VM_LASERLINE=FILE  use this static laserline instead of building one
+#   LASERLINE_VM_LASERLINE=FILE  test this laserline instead of target/release/laserline
 #   LASERLINE_VM_NO_INSTALL=1 never apt-get install; fail if something is missing
+#   LASERLINE_VM_SKIP_UNAVAILABLE=1  when QEMU, a kernel with vivid or busybox
+#                             cannot be had (not installed and no way to
+#                             install), say why and exit 0 (CI on a machine
+#                             without them)
 #   LASERLINE_VM_VIVID_DEBUG=1  load vivid with vivid_debug=1 (messages in dmesg)
 #   LASERLINE_VM_REQUIRE_RUN=1  fail (instead of skip) when `laserline run` is absent
 set -euo pipefail
@@ -23,10 +27,18 @@ set -euo pipefail
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
 WORK=${LASERLINE_VM_WORK:-$ROOT/target/vm}
 VM_TIMEOUT=${LASERLINE_VM_TIMEOUT:-150}
-TARGET=x86_64-unknown-linux-gnu
 T_START=$(date +%s)
 
 log() { echo "vm: $*" >&2; }
+# Nothing to test with (no QEMU, kernel or busybox, and no way to get them):
+# a skip with the reason when the caller allows it, else a failure.
+unavailable() {
+    if [ "${LASERLINE_VM_SKIP_UNAVAILABLE:-}" = 1 ]; then
+        echo "vm: skipped: $*"
+        exit 0
+    fi
+    die "$*"
+}
 # A harness failure still ends with the summary line, so CI shows it plainly.
 die() {
     echo "vm: error: $*" >&2
@@ -49,7 +61,7 @@ find_kernel() {
     return 1
 }
 
-# Only static programs run in an initramfs with no libc in it; a dynamic one
+# busybox must be static (it is the whole userland); a dynamic program
 # has "lib => path" lines in ldd's answer.
 is_static() { [ -x "$1" ] && ! LC_ALL=C ldd "$1" 2>&1 | grep -q '=>'; }
 
@@ -69,46 +81,48 @@ command -v qemu-system-x86_64 >/dev/null || need_install+=(qemu-system-x86)
 command -v cpio >/dev/null || need_install+=(cpio)
 busybox_static >/dev/null || need_install+=(busybox-static)
 find_kernel >/dev/null || need_install+=(linux-image-amd64)
-# The v4l crate runs bindgen at build time (libclang); static glibc needs libc.a.
+# The v4l crate runs bindgen at build time (libclang).
 ldconfig -p 2>/dev/null | grep -q 'libclang.*\.so' || need_install+=(libclang-dev)
-[ -e /usr/lib/x86_64-linux-gnu/libc.a ] || need_install+=(libc6-dev)
 if [ ${#need_install[@]} -gt 0 ]; then
     if [ "${LASERLINE_VM_NO_INSTALL:-}" = 1 ] || [ "$(id -u)" != 0 ] || ! command -v apt-get >/dev/null; then
-        die "missing ${need_install[*]} (install with: apt-get install ${need_install[*]})"
+        unavailable "missing ${need_install[*]} (install with: apt-get install ${need_install[*]})"
     fi
     log "installing ${need_install[*]}"
     export DEBIAN_FRONTEND=noninteractive
-    timeout 300 apt-get update -qq >&2 || die "apt-get update failed"
+    timeout 300 apt-get update -qq >&2 || unavailable "apt-get update failed (no network?)"
     timeout 600 apt-get install -y -qq --no-install-recommends "${need_install[@]}" >&2 ||
-        die "apt-get install ${need_install[*]} failed"
+        unavailable "apt-get install ${need_install[*]} failed"
+    log "installed in $(($(date +%s) - T_START)) s"
 fi
-KVER=$(find_kernel) || die "no /boot/vmlinuz-* with vivid in /lib/modules/<version>/modules.dep"
+KVER=$(find_kernel) || unavailable "no /boot/vmlinuz-* with vivid in /lib/modules/<version>/modules.dep"
 KERNEL=/boot/vmlinuz-$KVER
 MODDIR=/lib/modules/$KVER
-BUSYBOX=$(busybox_static) || die "no statically linked busybox (Debian package busybox-static)"
-[ -r "$KERNEL" ] || die "$KERNEL is not readable"
+BUSYBOX=$(busybox_static) || unavailable "no statically linked busybox (Debian package busybox-static)"
+[ -r "$KERNEL" ] || unavailable "$KERNEL is not readable"
 log "kernel $KVER, busybox $BUSYBOX"
 
-# --- 2. static binaries -----------------------------------------------------
-export RUSTFLAGS="-C target-feature=+crt-static"
+# --- 2. the programs ---------------------------------------------------------
+# The host's own release builds, dynamically linked: the initramfs gets the
+# shared libraries they need (section 4). `laserline` is the binary CI has
+# already built for the OpenCV oracle, so this costs nothing there; a
+# static build would recompile every dependency for a second target.
 cd "$ROOT"
-log "building vmprobe and laserline (static, release)"
-timeout 900 cargo build --release --quiet --target $TARGET \
+T_BUILD=$(date +%s)
+log "building vmprobe and laserline (release)"
+timeout 900 cargo build --release --quiet \
     --manifest-path tests/vm/probe/Cargo.toml --target-dir "$ROOT/target" >&2 ||
     die "building tests/vm/probe failed"
-BIN=$ROOT/target/$TARGET/release
-PROBE=$BIN/vmprobe
+PROBE=$ROOT/target/release/vmprobe
 LASERLINE=${LASERLINE_VM_LASERLINE:-}
 if [ -z "$LASERLINE" ]; then
-    timeout 900 cargo build --release --quiet --target $TARGET -p laserline >&2 ||
+    timeout 900 cargo build --release --quiet -p laserline >&2 ||
         die "building laserline failed"
-    LASERLINE=$BIN/laserline
+    LASERLINE=$ROOT/target/release/laserline
 fi
-unset RUSTFLAGS
 for b in "$PROBE" "$LASERLINE"; do
     [ -x "$b" ] || die "$b was not built"
-    is_static "$b" || die "$b is dynamically linked; it cannot run in the initramfs"
 done
+log "built in $(($(date +%s) - T_BUILD)) s"
 HAVE_RUN=0
 if "$LASERLINE" run --help >/dev/null 2>&1; then
     HAVE_RUN=1
@@ -155,6 +169,17 @@ cp "$PROBE" "$R/bin/vmprobe"
 cp "$LASERLINE" "$R/bin/laserline"
 # Debug info is no use in the guest and triples the image.
 if command -v strip >/dev/null; then strip "$R/bin/vmprobe" "$R/bin/laserline"; fi
+# The shared libraries of the two programs (and the ELF interpreter), at the
+# paths ldd found them, so the guest's loader finds them the same way.
+for b in "$PROBE" "$LASERLINE"; do
+    is_static "$b" && continue
+    libs=$(LC_ALL=C ldd "$b" | grep -oE '/[^ ]+' | sort -u) || die "ldd $b failed"
+    [ -n "$libs" ] || die "ldd found no libraries for $b"
+    for lib in $libs; do
+        mkdir -p "$R$(dirname "$lib")"
+        cp -L "$lib" "$R$lib" || die "cannot copy $lib for $b"
+    done
+done
 cp "$ROOT/tests/vm/guest/init" "$R/init"
 cp "$ROOT/tests/vm/guest/scenarios.sh" "$R/tests/"
 chmod +x "$R/init"
