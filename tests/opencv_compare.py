@@ -317,28 +317,41 @@ def main():
             g = to_grey(rng, m)
             # Alternate the two grey formats the app reads.
             fname = f"{name}.{'pgm' if i % 2 == 0 else 'png'}"
-            if not cv2.imwrite(os.path.join(tmp, fname), g):
+            # One folder per frame size: a replay is one camera, and a frame
+            # of another size than the ones before it is an error.
+            sub = os.path.join(tmp, f"{g.shape[1]}x{g.shape[0]}")
+            os.makedirs(sub, exist_ok=True)
+            if not cv2.imwrite(os.path.join(sub, fname), g):
                 sys.exit(f"opencv-compare: cannot write {fname}")
             grey[fname] = g
         print(f"opencv-compare: {len(images)} images, binary {binary}", file=sys.stderr)
         for stripe, min_area, max_area in RUNS:
             for conn in (4, 8):
+                # --smooth 1 --ridge 0: the scores are the pixels as they
+                # are, which is what OpenCV labels; the smoothing and ridge
+                # stages are checked against a plain reference in
+                # tests/tests/oracle.rs.
                 cmd = [binary, "replay", "--blobs", "--stripe", stripe, "--channel", "luma",
+                       "--smooth", "1", "--ridge", "0",
                        "--threshold", str(THRESHOLD), "--min-area", str(min_area),
-                       "--max-area", str(max_area), "--connectivity", str(conn), tmp]
-                p = subprocess.run(cmd, capture_output=True, text=True)
+                       "--max-area", str(max_area), "--connectivity", str(conn)]
                 lines = {}
-                for raw in p.stdout.splitlines():
-                    d = json.loads(raw)
-                    lines[d["frame"]] = d
+                returncode, stderr = 0, ""
+                for sub in sorted(os.listdir(tmp)):
+                    p = subprocess.run(cmd + [os.path.join(tmp, sub)], capture_output=True, text=True)
+                    returncode = max(returncode, p.returncode)
+                    stderr += p.stderr
+                    for raw in p.stdout.splitlines():
+                        d = json.loads(raw)
+                        lines[d["frame"]] = d
                 refusals = sum(1 for f, g in grey.items()
                                if min_area > np.floor(np.float32(max_area)
                                                       * np.diff(stripe_rows(stripe, g.shape[0]))[0]
                                                       * g.shape[1]))
                 # Exit 1 exactly when some frame was refused, 0 otherwise.
-                if p.returncode != (1 if refusals else 0):
-                    print(f"FAIL {' '.join(cmd[1:-1])}: exit {p.returncode}, "
-                          f"{refusals} refusals expected: {p.stderr.strip()[-500:]}")
+                if returncode != (1 if refusals else 0):
+                    print(f"FAIL {' '.join(cmd[1:])}: exit {returncode}, "
+                          f"{refusals} refusals expected: {stderr.strip()[-500:]}")
                     failed += 1
                 for fname, g in grey.items():
                     what = f"{fname} --connectivity {conn} --stripe {stripe}"
@@ -347,7 +360,7 @@ def main():
                     line = lines.get(fname)
                     if min_area > max_px:
                         # The app must refuse the frame, naming file and flag.
-                        if line is None and f"{fname}: min-area" in p.stderr:
+                        if line is None and f"{fname}: min-area" in stderr:
                             passed += 1
                             refused += 1
                         else:

@@ -59,7 +59,11 @@ fn band(cfg: &Config, frame: &[u8], stride: usize, margin: u8) {
         m => m as f32 / 100.0 - 0.5,
     };
     if let Ok(b) = f.band(margin) {
-        assert!(b.start < b.end && b.end <= cfg.height, "band {b:?} of {}", cfg.height);
+        assert!(
+            b.start < b.end && b.end <= cfg.height,
+            "band {b:?} of {}",
+            cfg.height
+        );
     }
 }
 

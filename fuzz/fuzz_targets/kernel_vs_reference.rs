@@ -51,7 +51,10 @@ fn parse(data: &[u8]) -> Input {
         253 => -0.5,
         m => m as f32 / 200.0,
     };
-    let stride_extra = (b.u8() % 8) as usize;
+    // One byte: stride extra (bits 0-2), ridge distance (3-4), smoothing
+    // window (5-6: 1, 3, 5, 7 columns), line gap (7: 0 or 5 rows).
+    let packed = b.u8();
+    let stride_extra = (packed % 8) as usize;
     let mut cfg = Config::new(width, height, format);
     cfg.channel = channel;
     cfg.stripe = stripe;
@@ -68,6 +71,9 @@ fn parse(data: &[u8]) -> Input {
     };
     cfg.min_area = min_area;
     cfg.max_area_fraction = max_area_fraction;
+    cfg.ridge = (packed >> 3) % 4;
+    cfg.smooth = 1 + 2 * ((packed >> 5) % 4);
+    cfg.line_gap = if packed >> 7 != 0 { 5 } else { 0 };
     Input {
         cfg,
         mode,
@@ -102,6 +108,41 @@ fn frame_bytes(data: &[u8], k: usize, len: usize) -> Vec<u8> {
     (0..len).map(|i| data[(k * len + i) % data.len()]).collect()
 }
 
+/// A row averaged over `k` columns, clipped at the ends, rounded half up.
+fn smooth_ref(row: &[u8], k: u8) -> Vec<u8> {
+    let half = (k / 2) as usize;
+    (0..row.len())
+        .map(|x| {
+            let (lo, hi) = (x.saturating_sub(half), (x + half).min(row.len() - 1));
+            let sum: u32 = row[lo..=hi].iter().map(|&v| v as u32).sum();
+            ((sum as f64) / (hi - lo + 1) as f64).round() as u8
+        })
+        .collect()
+}
+
+/// Each score minus the higher of the scores `d` rows above and below it
+/// (inside the stripe; a missing neighbour is left out), saturating.
+fn ridge_ref(rows: &[Vec<u8>], d: usize) -> Vec<Vec<u8>> {
+    if d == 0 {
+        return rows.to_vec();
+    }
+    (0..rows.len())
+        .map(|y| {
+            (0..rows[y].len())
+                .map(|x| {
+                    let c = rows[y][x];
+                    let a = (y >= d).then(|| rows[y - d][x]);
+                    let b = rows.get(y + d).map(|r| r[x]);
+                    match (a, b) {
+                        (None, None) => c,
+                        (a, b) => c.saturating_sub(a.unwrap_or(0).max(b.unwrap_or(0))),
+                    }
+                })
+                .collect()
+        })
+        .collect()
+}
+
 /// Checks one finished frame against the reference.
 fn check_frame<const R: usize, const L: usize, const B: usize>(
     det: &Detector<W, R, L, B>,
@@ -124,12 +165,13 @@ fn check_frame<const R: usize, const L: usize, const B: usize>(
                     *s = s.saturating_sub(a);
                 }
             }
-            Some(sc)
+            Some(smooth_ref(&sc, c.smooth))
         })
         .collect::<Option<Vec<Vec<u8>>>>()
     else {
         return; // a format the reference does not know
     };
+    let scores = ridge_ref(&scores, c.ridge as usize);
     let mask: Vec<bool> = scores.iter().flatten().map(|&v| v > t).collect();
     let f = s.flags;
 
@@ -153,7 +195,7 @@ fn check_frame<const R: usize, const L: usize, const B: usize>(
     let mut cols = 0u16;
     for x in 0..w {
         let col: Vec<u8> = scores.iter().map(|r| r[x]).collect();
-        let (want, segs) = reference_column(&col, t, top);
+        let (want, segs) = reference_column(&col, t, top, c.line_gap);
         let got = det.profile().at(x as u16);
         match (want, got) {
             (None, None) => {}
@@ -214,14 +256,20 @@ fn check_verdict(v: &Verdict, s: &FrameSummary, c: &Config) {
         assert_eq!(v.decision, Decision::Stop, "no line must stop: {v:?}");
     }
     if v.decision == Decision::Forward {
-        assert!(!v.corridor_blocked, "forward with a blocked corridor: {v:?}");
+        assert!(
+            !v.corridor_blocked,
+            "forward with a blocked corridor: {v:?}"
+        );
     }
     for f in [v.line_coverage, v.free_left, v.free_right] {
         assert!((0.0..=1.0).contains(&f), "fraction out of range: {v:?}");
     }
     let mut last = 0u16;
     for g in &v.gaps {
-        assert!(g.left >= last && g.left < g.right && g.right <= c.width, "gaps: {v:?}");
+        assert!(
+            g.left >= last && g.left < g.right && g.right <= c.width,
+            "gaps: {v:?}"
+        );
         last = g.right;
     }
 }

@@ -39,7 +39,7 @@ fn run<const R: usize, const L: usize, const B: usize>(
         let y = row.y as u16;
         // The contract: runs non-empty, sorted, separated by a background
         // pixel, inside the width, at most R of them; rows strictly
-        // increasing and below u16::MAX.
+        // increasing (row u16::MAX included, once).
         let mut ok_runs = row.runs.len() <= R;
         let mut min_start = 0u32;
         for r in &row.runs {
@@ -48,7 +48,7 @@ fn run<const R: usize, const L: usize, const B: usize>(
             }
             min_start = r.end as u32 + 1;
         }
-        let in_order = last.is_none_or(|p| row.y > p) && row.y < u16::MAX as u32;
+        let in_order = last.is_none_or(|p| row.y > p);
         let res = l.push_row(y, &row.runs);
         match res {
             Ok(()) => {

@@ -199,28 +199,44 @@ pub fn runs_in(row: &[bool]) -> usize {
 /// describe it: the vertical segment of laser pixels with the largest total
 /// excess score (the first one on ties), its weighted centroid row, total
 /// and thickness; plus the number of segments.
-pub fn reference_column(scores: &[u8], threshold: u8, top: u16) -> (Option<(f32, u64, u16)>, u16) {
-    // u64: the sums of a tall stripe do not fit 32 bits.
+pub fn reference_column(
+    scores: &[u8],
+    threshold: u8,
+    top: u16,
+    gap: u16,
+) -> (Option<(f32, u64, u16)>, u16) {
+    // u64: the sums of a tall stripe do not fit 32 bits. A segment goes on
+    // across at most `gap` rows without laser; its thickness is the span
+    // from its first to its last laser row.
     let (mut best_w, mut best_wy, mut best_rows) = (0u64, 0u64, 0u16);
-    let (mut w, mut wy, mut rows, mut segments) = (0u64, 0u64, 0u16, 0u16);
+    let (mut w, mut wy, mut segments) = (0u64, 0u64, 0u16);
+    let mut open: Option<(usize, usize)> = None; // (first, last) laser row
     for (dy, &s) in scores.iter().enumerate() {
-        if s > threshold {
-            if rows == 0 {
-                segments = segments.saturating_add(1);
-            }
-            let e = (s - threshold) as u64;
-            w += e;
-            wy += e * dy as u64;
-            rows += 1;
-        } else if rows > 0 {
-            if w > best_w {
-                (best_w, best_wy, best_rows) = (w, wy, rows);
-            }
-            (w, wy, rows) = (0, 0, 0);
+        if s <= threshold {
+            continue;
         }
+        if let Some((first, last)) = open {
+            if dy - last > gap as usize + 1 {
+                if w > best_w {
+                    (best_w, best_wy, best_rows) = (w, wy, (last - first + 1) as u16);
+                }
+                (w, wy) = (0, 0);
+                open = None;
+            }
+        }
+        if open.is_none() {
+            segments = segments.saturating_add(1);
+        }
+        let first = open.map_or(dy, |(f, _)| f);
+        open = Some((first, dy));
+        let e = (s - threshold) as u64;
+        w += e;
+        wy += e * dy as u64;
     }
-    if rows > 0 && w > best_w {
-        (best_w, best_wy, best_rows) = (w, wy, rows);
+    if let Some((first, last)) = open {
+        if w > best_w {
+            (best_w, best_wy, best_rows) = (w, wy, (last - first + 1) as u16);
+        }
     }
     if best_rows == 0 {
         return (None, segments);

@@ -91,6 +91,16 @@ pub struct Config {
     pub min_area: u32,
     /// Largest blob kept, as a fraction of the stripe area (inclusive).
     pub max_area_fraction: f32,
+    /// Rows without laser the line may skip within one column and still be
+    /// one line (see [`crate::line`]): a laser that clips the sensor is
+    /// white in its core and scores no redness there.
+    pub line_gap: u16,
+    /// Scores are averaged over this many columns of their row before
+    /// thresholding (odd, `1..=31`; 1 = off): see [`crate::smooth`].
+    pub smooth: u8,
+    /// Rows between a pixel and the neighbours it is compared with for the
+    /// ridge score (`0..=15`; 0 = off): see [`crate::ridge`].
+    pub ridge: u8,
 }
 
 impl Config {
@@ -117,6 +127,9 @@ impl Config {
             connectivity: Connectivity::Eight,
             min_area: 3.min(w as u32 * stripe.len() as u32),
             max_area_fraction: 1.0,
+            line_gap: default_line_gap(h),
+            smooth: default_smooth(w),
+            ridge: default_ridge(h),
         }
     }
 
@@ -161,7 +174,55 @@ impl Config {
         if self.min_area > self.area_filter().max_area {
             return Err(ConfigError::MinArea);
         }
+        if self.smooth == 0
+            || self.smooth > crate::smooth::MAX_WINDOW
+            || self.smooth.is_multiple_of(2)
+        {
+            return Err(ConfigError::Smooth);
+        }
+        if self.ridge > crate::ridge::MAX_DISTANCE {
+            return Err(ConfigError::Ridge);
+        }
         Ok(())
+    }
+}
+
+/// The default [`Config::line_gap`] for frames `height` rows tall: 1/40 of
+/// the height, at least 2 rows (12 rows at 480, 30 at 1232): a clipped core
+/// is a few rows wide where the line is a dozen thick.
+pub const fn default_line_gap(height: u16) -> u16 {
+    let g = height / 40;
+    if g < 2 {
+        2
+    } else {
+        g
+    }
+}
+
+/// The default [`Config::smooth`] for frames `width` columns wide: about
+/// 1/128 of the width, odd, in `1..=31` (5 at 640, 3 at 320, 13 at 1640),
+/// so that the smoothing spans the same stretch of floor at any resolution.
+pub const fn default_smooth(width: u16) -> u8 {
+    let k = width / 64;
+    let k = if k > crate::smooth::MAX_WINDOW as u16 {
+        crate::smooth::MAX_WINDOW as u16
+    } else {
+        k
+    };
+    (k | 1) as u8
+}
+
+/// The default [`Config::ridge`] for frames `height` rows tall: 1/40 of the
+/// height, in `2..=15` (12 at 480, 6 at 240): a line, even bloomed, is
+/// thinner than twice that.
+pub const fn default_ridge(height: u16) -> u8 {
+    let d = height / 40;
+    if d < 2 {
+        2
+    } else if d > crate::ridge::MAX_DISTANCE as u16 {
+        crate::ridge::MAX_DISTANCE
+    } else {
+        d as u8
     }
 }
 
@@ -189,6 +250,10 @@ pub enum ConfigError {
     MinArea,
     /// `max_area_fraction` is not in (0, 1].
     MaxArea,
+    /// `smooth` is not an odd window in `1..=31`.
+    Smooth,
+    /// `ridge` is larger than 15 rows.
+    Ridge,
 }
 
 impl ConfigError {
@@ -202,6 +267,8 @@ impl ConfigError {
             ConfigError::Channel => "channel",
             ConfigError::MinArea => "min-area",
             ConfigError::MaxArea => "max-area",
+            ConfigError::Smooth => "smooth",
+            ConfigError::Ridge => "ridge",
         }
     }
 }
@@ -226,6 +293,8 @@ impl core::fmt::Display for ConfigError {
                 f.write_str("min-area: larger than the largest blob the max-area fraction keeps")
             }
             ConfigError::MaxArea => f.write_str("max-area: must be a fraction in (0, 1]"),
+            ConfigError::Smooth => f.write_str("smooth: must be an odd number of columns in 1..=31"),
+            ConfigError::Ridge => f.write_str("ridge: must be a number of rows in 0..=15"),
         }
     }
 }

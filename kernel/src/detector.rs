@@ -9,7 +9,9 @@ use crate::config::{Config, ConfigError, Threshold};
 use crate::label::{Blob, LabelFlags, Labeler};
 use crate::line::LineProfile;
 use crate::pixel::{self, PixelError};
+use crate::ridge::{self, RING};
 use crate::runs::{self, Run};
+use crate::smooth;
 use crate::threshold::{self, AutoParams, Histogram};
 use heapless::Vec;
 
@@ -131,6 +133,8 @@ pub struct Detector<const W: usize, const R: usize, const L: usize, const B: usi
     profile: LineProfile<W>,
     scores: [u8; W],
     ambient: [u8; W],
+    /// The last `2·ridge + 1` rows of scores, by `(y − top) % RING`.
+    ring: [[u8; W]; RING],
     runs: Vec<Run, R>,
     peaks: [u8; W],
     hist: Histogram,
@@ -154,6 +158,7 @@ impl<const W: usize, const R: usize, const L: usize, const B: usize> Detector<W,
             profile: LineProfile::new(),
             scores: [0; W],
             ambient: [0; W],
+            ring: [[0; W]; RING],
             runs: Vec::new(),
             peaks: [0; W],
             hist: Histogram::new(),
@@ -191,8 +196,11 @@ impl<const W: usize, const R: usize, const L: usize, const B: usize> Detector<W,
     fn begin(&mut self) {
         self.threshold = self.start_threshold();
         self.labeler.reset();
-        self.profile
-            .reset(self.config.width, self.config.stripe.start);
+        self.profile.reset(
+            self.config.width,
+            self.config.stripe.start,
+            self.config.line_gap,
+        );
         self.peaks[..self.config.width as usize].fill(0);
         self.hist.clear();
         self.next_row = self.config.stripe.start;
@@ -205,25 +213,87 @@ impl<const W: usize, const R: usize, const L: usize, const B: usize> Detector<W,
     /// independent (files) or on the first frame of a stream.
     pub fn prime(&mut self, frame: &[u8], stride: usize) -> Result<(), FrameError> {
         self.check_frame(frame, stride)?;
+        self.prime_inner(frame, None, stride)
+    }
+
+    fn prime_inner(
+        &mut self,
+        frame: &[u8],
+        off: Option<&[u8]>,
+        stride: usize,
+    ) -> Result<(), FrameError> {
         let w = self.width();
         self.hist.clear();
         self.peaks[..w].fill(0);
         for y in self.config.stripe.start..self.config.stripe.end {
-            let row = &frame[y as usize * stride..];
-            pixel::score_row(
-                self.config.format,
-                self.config.channel,
-                row,
-                &mut self.scores[..w],
-            )?;
-            self.hist.add_row(&self.scores[..w]);
-            for (p, &s) in self.peaks[..w].iter_mut().zip(&self.scores[..w]) {
-                *p = (*p).max(s);
-            }
+            let at = y as usize * stride;
+            self.feed(y, &frame[at..], off.map(|o| &o[at..]), false)?;
         }
+        self.flush(false);
         self.next_auto = Some(self.auto_from_stats());
         self.in_frame = false;
         Ok(())
+    }
+
+    /// Scores row `y` (channel, minus the ambient row, smoothed) and emits
+    /// whatever row is complete now: `y` itself, or `y − ridge`.
+    fn feed(
+        &mut self,
+        y: u16,
+        row: &[u8],
+        off: Option<&[u8]>,
+        label: bool,
+    ) -> Result<(), FrameError> {
+        let w = self.width();
+        let c = self.config;
+        let d = c.ridge as u16;
+        let top = c.stripe.start;
+        let dst = if d == 0 {
+            &mut self.scores[..w]
+        } else {
+            &mut self.ring[(y - top) as usize % RING][..w]
+        };
+        if let Some(off) = off {
+            pixel::score_row(c.format, c.channel, off, &mut self.ambient[..w])?;
+        }
+        pixel::score_row(c.format, c.channel, row, dst)?;
+        if off.is_some() {
+            pixel::subtract_ambient(dst, &self.ambient[..w]);
+        }
+        smooth::smooth_row(dst, c.smooth);
+        if d == 0 {
+            self.emit(y, label);
+        } else if y >= top + d {
+            self.ridge_into_scores(y - d, true);
+            self.emit(y - d, label);
+        }
+        Ok(())
+    }
+
+    /// Emits the rows still held in the ring at the end of the stripe.
+    fn flush(&mut self, label: bool) {
+        let d = self.config.ridge as u16;
+        if d == 0 {
+            return;
+        }
+        let (top, end) = (self.config.stripe.start, self.config.stripe.end);
+        for yo in end.saturating_sub(d).max(top)..end {
+            self.ridge_into_scores(yo, false);
+            self.emit(yo, label);
+        }
+    }
+
+    /// The ridge score of row `yo` into `self.scores`, from the ring; the row
+    /// `d` below is there when `below`.
+    fn ridge_into_scores(&mut self, yo: u16, below: bool) {
+        let w = self.width();
+        let d = self.config.ridge as u16;
+        let top = self.config.stripe.start;
+        let slot = |y: u16| (y - top) as usize % RING;
+        let centre = &self.ring[slot(yo)][..w];
+        let above = (yo >= top + d).then(|| &self.ring[slot(yo - d)][..w]);
+        let below = below.then(|| &self.ring[slot(yo + d)][..w]);
+        ridge::ridge_row(centre, above, below, &mut self.scores[..w]);
     }
 
     fn auto_from_stats(&self) -> u8 {
@@ -284,29 +354,31 @@ impl<const W: usize, const R: usize, const L: usize, const B: usize> Detector<W,
                 },
             });
         }
-        let w = self.width();
-        let (format, channel) = (self.config.format, self.config.channel);
-        if let Some(off) = off {
-            pixel::score_row(format, channel, off, &mut self.ambient[..w])?;
-        }
-        pixel::score_row(format, channel, row, &mut self.scores[..w])?;
-        if off.is_some() {
-            pixel::subtract_ambient(&mut self.scores[..w], &self.ambient[..w]);
-        }
-        self.label_scored_row(y);
+        self.feed(y, row, off, true)?;
+        self.next_row = y + 1;
         Ok(true)
     }
 
-    /// Labels the row now in `self.scores`.
-    fn label_scored_row(&mut self, y: u16) {
+    /// Takes row `y`, now complete in `self.scores`: statistics for the
+    /// automatic threshold, and with `label` the runs, labeller and profile.
+    fn emit(&mut self, y: u16, label: bool) {
         let w = self.width();
         let scores = &self.scores[..w];
+        let auto = matches!(self.config.threshold, Threshold::Auto);
+        if !label {
+            // Priming: every row counts.
+            self.hist.add_row(scores);
+            for (p, &s) in self.peaks[..w].iter_mut().zip(scores) {
+                *p = (*p).max(s);
+            }
+            return;
+        }
         if runs::extract(scores, self.threshold, &mut self.runs).is_err() {
             self.flags.runs_overflow = true;
         }
         // Statistics for the next frame's automatic threshold. Every row for
         // the peaks (the line is thin), every fourth row for the histogram.
-        if matches!(self.config.threshold, Threshold::Auto) {
+        if auto {
             for (p, &s) in self.peaks[..w].iter_mut().zip(scores) {
                 *p = (*p).max(s);
             }
@@ -316,7 +388,6 @@ impl<const W: usize, const R: usize, const L: usize, const B: usize> Detector<W,
         }
         self.profile.push_row(y, scores, &self.runs, self.threshold);
         self.labeler.push_checked(y, &self.runs);
-        self.next_row = y + 1;
     }
 
     /// Ends the frame after its last stripe row and returns its numbers. The
@@ -332,6 +403,7 @@ impl<const W: usize, const R: usize, const L: usize, const B: usize> Detector<W,
             });
         }
         self.in_frame = false;
+        self.flush(true);
         let kept = self.labeler.finish().len() as u32;
         self.profile.finish();
         self.flags = self.flags.with_label(self.labeler.flags());
@@ -405,22 +477,7 @@ impl<const W: usize, const R: usize, const L: usize, const B: usize> Detector<W,
     }
 
     fn prime_minus(&mut self, frame: &[u8], off: &[u8], stride: usize) -> Result<(), FrameError> {
-        let w = self.width();
-        let (format, channel) = (self.config.format, self.config.channel);
-        self.hist.clear();
-        self.peaks[..w].fill(0);
-        for y in self.config.stripe.start..self.config.stripe.end {
-            let at = y as usize * stride;
-            pixel::score_row(format, channel, &off[at..], &mut self.ambient[..w])?;
-            pixel::score_row(format, channel, &frame[at..], &mut self.scores[..w])?;
-            pixel::subtract_ambient(&mut self.scores[..w], &self.ambient[..w]);
-            self.hist.add_row(&self.scores[..w]);
-            for (p, &s) in self.peaks[..w].iter_mut().zip(&self.scores[..w]) {
-                *p = (*p).max(s);
-            }
-        }
-        self.next_auto = Some(self.auto_from_stats());
-        Ok(())
+        self.prime_inner(frame, Some(off), stride)
     }
 
     /// The blobs of the last finished frame (after the area filter).
@@ -516,11 +573,13 @@ mod tests {
         assert!(s.flags.overflow());
     }
 
+    /// The automatic threshold on the scores themselves (no ridge).
     #[test]
     fn auto_threshold_finds_a_line_on_a_bright_floor() {
         let (w, h) = (16u16, 8u16);
         let mut c = gray_config(w, h);
         c.threshold = Threshold::Auto;
+        c.ridge = 0;
         let mut frame = [0u8; 128];
         for (i, v) in frame.iter_mut().enumerate() {
             *v = 120 + (i * 37 % 11) as u8;
@@ -539,7 +598,9 @@ mod tests {
         frame.fill(150); // bright ambient everywhere
         let off = frame;
         frame[2 * 16..3 * 16].fill(255);
-        let mut d = Small::new(gray_config(16, 8)).unwrap();
+        let mut c = gray_config(16, 8);
+        c.ridge = 0; // the subtraction alone
+        let mut d = Small::new(c).unwrap();
         // Without the reference the whole frame is laser: one big blob.
         d.process_frame(&frame, 16, false).unwrap();
         assert_eq!(d.blobs()[0].area, 128);
@@ -547,5 +608,47 @@ mod tests {
         let s = d.process_frame_minus(&frame, &off, 16, false).unwrap();
         assert_eq!(s.blobs_kept, 1);
         assert_eq!((d.blobs()[0].top, d.blobs()[0].area), (2, 16));
+    }
+
+    /// The ridge score: a bright surface is not laser, a thin line on it
+    /// is, without any laser-off frame; and every row is emitted once, in
+    /// order, `ridge` rows late or at `finish`.
+    #[test]
+    fn the_ridge_keeps_thin_lines_and_drops_surfaces() {
+        let (w, h) = (16usize, 12usize);
+        let mut frame = [20u8; 16 * 12];
+        // A bright surface over rows 6.. in the left half, a line on row 3
+        // across the right half and on row 9 across the surface.
+        for y in 6..h {
+            frame[y * w..y * w + 8].fill(200);
+        }
+        frame[3 * w + 8..4 * w].fill(180);
+        frame[9 * w..9 * w + 8].fill(255);
+        let mut c = gray_config(w as u16, h as u16);
+        c.threshold = Threshold::Fixed(40);
+        c.ridge = 2;
+        let mut d = Small::new(c).unwrap();
+        let s = d.process_frame(&frame, w, false).unwrap();
+        let mut tops: heapless::Vec<(u16, u16, u32), 8> = d
+            .blobs()
+            .iter()
+            .map(|b| (b.top, b.bottom, b.area))
+            .collect();
+        tops.sort_unstable();
+        assert_eq!(tops[..], [(3, 3, 8), (9, 9, 8)], "{s:?}");
+        assert_eq!(d.profile().at(2).unwrap().row, 9.0);
+        assert_eq!(d.profile().at(12).unwrap().row, 3.0);
+        // Without the ridge the surface is one big blob.
+        c.ridge = 0;
+        let mut d = Small::new(c).unwrap();
+        d.process_frame(&frame, w, false).unwrap();
+        assert!(d.blobs().iter().any(|b| b.area >= 6 * 8));
+        // A stripe shorter than the ridge distance still emits every row.
+        c.ridge = 15;
+        c.stripe = Span::new(2, 5);
+        let mut d = Small::new(c).unwrap();
+        let s = d.process_frame(&frame, w, false).unwrap();
+        assert_eq!(s.rows, 3);
+        assert_eq!(d.profile().at(12).unwrap().row, 3.0);
     }
 }

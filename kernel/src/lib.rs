@@ -69,7 +69,9 @@ pub mod label;
 pub mod line;
 pub mod pixel;
 pub mod range;
+pub mod ridge;
 pub mod runs;
+pub mod smooth;
 pub mod threshold;
 
 pub use config::{Config, ConfigError, Span, Threshold};

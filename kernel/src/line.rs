@@ -9,6 +9,14 @@
 //! or a faint reflection rows away from moving the line: the centroid of all
 //! pixels would land between them, on no surface at all.
 //!
+//! A segment may skip up to `gap` rows without laser (see
+//! [`Config::line_gap`](crate::Config::line_gap)): a laser bright enough to
+//! clip the sensor is white in its core, and a white pixel has no redness,
+//! so the line reads as two thin red edges with a hole between them. Taking
+//! the stronger edge would put the line a few rows off its centre, on one
+//! side or the other from column to column; bridging the hole puts it on
+//! the centre, where the centroid of the two edges is.
+//!
 //! Memory: 32 bytes per column (the open segment and the best one). The
 //! row-weighted sums are 64-bit: Σ score·row of a column reaches 2³² once a
 //! stripe is about 5800 rows tall (found by fuzzing).
@@ -23,7 +31,8 @@ pub struct LinePoint {
     pub row: f32,
     /// Total excess score of the segment (Σ (score − threshold)).
     pub strength: u32,
-    /// Rows in the segment.
+    /// Rows the segment spans, first to last laser row (bridged rows
+    /// included).
     pub thickness: u16,
 }
 
@@ -33,6 +42,8 @@ struct Column {
     sum_w: u32,
     sum_wy: u64,
     last: u16,
+    /// First row of the open segment (+1, like `last`).
+    first: u16,
     rows: u16,
     /// Best finished segment so far.
     best_w: u32,
@@ -46,6 +57,7 @@ impl Column {
         sum_w: 0,
         sum_wy: 0,
         last: 0,
+        first: 0,
         rows: 0,
         best_w: 0,
         best_wy: 0,
@@ -58,7 +70,7 @@ impl Column {
         if self.sum_w > self.best_w {
             self.best_w = self.sum_w;
             self.best_wy = self.sum_wy;
-            self.best_rows = self.rows;
+            self.best_rows = self.last.wrapping_sub(self.first).wrapping_add(1);
         }
         self.sum_w = 0;
         self.sum_wy = 0;
@@ -72,6 +84,7 @@ pub struct LineProfile<const W: usize> {
     cols: [Column; W],
     width: u16,
     top: u16,
+    gap: u16,
     finished: bool,
 }
 
@@ -83,14 +96,17 @@ impl<const W: usize> LineProfile<W> {
             cols: [Column::EMPTY; W],
             width: 0,
             top: 0,
+            gap: 0,
             finished: false,
         }
     }
 
-    /// Starts a frame of `width` columns whose stripe begins at row `top`.
-    pub fn reset(&mut self, width: u16, top: u16) {
+    /// Starts a frame of `width` columns whose stripe begins at row `top`;
+    /// a segment may bridge up to `gap` rows without laser.
+    pub fn reset(&mut self, width: u16, top: u16, gap: u16) {
         self.width = width.min(W as u16);
         self.top = top;
+        self.gap = gap;
         self.finished = false;
         for c in &mut self.cols[..self.width as usize] {
             *c = Column::EMPTY;
@@ -108,12 +124,16 @@ impl<const W: usize> LineProfile<W> {
             if s >= e {
                 continue;
             }
+            // Rows come in increasing order, so `stamp > last` for an open
+            // segment; u32 so that a gap near u16::MAX cannot wrap.
+            let reach = self.gap as u32 + 1;
             for (c, &v) in self.cols[s..e].iter_mut().zip(&scores[s..e]) {
-                if c.last != stamp.wrapping_sub(1) || c.last == 0 {
+                if c.last == 0 || (stamp as u32).wrapping_sub(c.last as u32) > reach {
                     if c.rows > 0 {
                         c.close();
                     }
                     c.segments = c.segments.saturating_add(1);
+                    c.first = stamp;
                 }
                 let wgt = v.saturating_sub(threshold) as u32;
                 c.sum_w += wgt;
@@ -186,10 +206,34 @@ mod tests {
         Run { start: s, end: e }
     }
 
+    /// A clipped (white) core scores nothing: its two red edges are one
+    /// line, centred between them, when the hole is within the gap.
+    #[test]
+    fn a_clipped_core_is_bridged() {
+        let edges = |p: &mut LineProfile<1>| {
+            for y in [10u16, 11, 17, 18] {
+                p.push_row(y, &[50], &[run(0, 1)], 10);
+            }
+            p.finish();
+        };
+        let mut p: LineProfile<1> = LineProfile::new();
+        p.reset(1, 0, 5);
+        edges(&mut p);
+        let pt = p.at(0).unwrap();
+        assert!((pt.row - 14.0).abs() < 1e-6, "{pt:?}");
+        assert_eq!((pt.thickness, p.segments(0)), (9, 1));
+        // A gap of 4 rows does not bridge a hole of 5: two segments, the
+        // first (equal strength) kept.
+        p.reset(1, 0, 4);
+        edges(&mut p);
+        assert_eq!(p.segments(0), 2);
+        assert!((p.at(0).unwrap().row - 10.5).abs() < 1e-6);
+    }
+
     #[test]
     fn weighted_centroid_of_one_segment() {
         let mut p: LineProfile<4> = LineProfile::new();
-        p.reset(4, 100);
+        p.reset(4, 100, 0);
         p.push_row(100, &[0, 20, 0, 0], &[run(1, 2)], 10);
         p.push_row(101, &[0, 40, 0, 0], &[run(1, 2)], 10);
         p.finish();
@@ -204,7 +248,7 @@ mod tests {
     #[test]
     fn strongest_segment_wins_over_noise() {
         let mut p: LineProfile<1> = LineProfile::new();
-        p.reset(1, 0);
+        p.reset(1, 0, 0);
         p.push_row(0, &[30], &[run(0, 1)], 10); // lone noise pixel
         for y in 5..8 {
             p.push_row(y, &[90], &[run(0, 1)], 10);
@@ -221,7 +265,7 @@ mod tests {
     #[test]
     fn tall_saturated_column_does_not_overflow() {
         let mut p: LineProfile<1> = LineProfile::new();
-        p.reset(1, 0);
+        p.reset(1, 0, 0);
         for y in 0..6000 {
             p.push_row(y, &[255], &[run(0, 1)], 0);
         }

@@ -944,7 +944,7 @@ mod tests {
         use crate::runs::Run;
         let m = RangeModel::new(22.5, SRC_RPC as f32, SRC_RO as f32, 120.0);
         let mut p: LineProfile<4> = LineProfile::new();
-        p.reset(4, 70);
+        p.reset(4, 70, 0);
         p.push_row(81, &[0, 200, 0, 200], &[Run { start: 1, end: 2 }], 10);
         p.push_row(130, &[0, 0, 0, 200], &[Run { start: 3, end: 4 }], 10);
         p.finish();

@@ -100,7 +100,7 @@ pub struct AutoParams {
 impl Default for AutoParams {
     fn default() -> Self {
         AutoParams {
-            min: 24,
+            min: 8,
             noise_k: 4.0,
             line_frac: 0.5,
         }
@@ -158,7 +158,10 @@ mod tests {
     fn dark_scene_is_clamped_to_the_minimum() {
         let mut h = Histogram::new();
         h.add_row(&[0; 1000]);
-        assert_eq!(choose(&h, 0, &AutoParams::default()), 24);
+        assert_eq!(
+            choose(&h, 0, &AutoParams::default()),
+            AutoParams::default().min
+        );
         assert_eq!(median_of(&[3, 1, 2]), 2);
     }
 }

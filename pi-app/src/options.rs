@@ -31,6 +31,15 @@ pub struct DetectArgs {
     /// Pixel connectivity, 4 or 8.
     #[arg(long, default_value_t = 8)]
     pub connectivity: u8,
+    /// Scores averaged over this many columns of their row before the
+    /// threshold (odd, 1..=31; 1 = off), or `auto` (about 1/64 of the width).
+    #[arg(long, default_value = "auto")]
+    pub smooth: String,
+    /// Ridge score: each score minus the higher of the scores this many rows
+    /// above and below it (0..=15; 0 = off), or `auto` (1/40 of the height).
+    /// Takes away surfaces as bright as the laser; the line stays.
+    #[arg(long, default_value = "auto")]
+    pub ridge: String,
     /// Decision rule: `steering` (the product) or `thesis` (the 2022
     /// baseline: width of line left and right of the centre).
     #[arg(long, default_value = "steering", value_parser = ["steering", "thesis"])]
@@ -112,6 +121,13 @@ impl DetectArgs {
         if self.connectivity != 4 && self.connectivity != 8 {
             bail!("--connectivity {}: expected 4 or 8", self.connectivity);
         }
+        parse_auto_u8(
+            "smooth",
+            &self.smooth,
+            |k| k % 2 == 1 && k <= 31,
+            "an odd number in 1..=31",
+        )?;
+        parse_auto_u8("ridge", &self.ridge, |d| d <= 15, "0..=15")?;
         Ok(())
     }
 
@@ -151,6 +167,13 @@ impl DetectArgs {
         } else {
             Connectivity::Eight
         };
+        let odd = |k: u8| k % 2 == 1 && k <= 31;
+        if let Some(k) = parse_auto_u8("smooth", &self.smooth, odd, "an odd number in 1..=31")? {
+            c.smooth = k;
+        }
+        if let Some(d) = parse_auto_u8("ridge", &self.ridge, |d| d <= 15, "0..=15")? {
+            c.ridge = d;
+        }
         Ok(c)
     }
 }
@@ -166,6 +189,23 @@ impl DetectArgs {
             nearer_is_up: self.nearer == "up",
             ..SteeringParams::default()
         }
+    }
+}
+
+/// `auto` (`None`: the kernel's default for the frame size) or a number
+/// that `ok` accepts.
+pub fn parse_auto_u8(
+    flag: &str,
+    s: &str,
+    ok: impl Fn(u8) -> bool,
+    want: &str,
+) -> Result<Option<u8>> {
+    if s == "auto" {
+        return Ok(None);
+    }
+    match s.parse::<u8>() {
+        Ok(v) if ok(v) => Ok(Some(v)),
+        _ => bail!("--{flag} {s:?}: expected {want} or auto"),
     }
 }
 

@@ -192,7 +192,7 @@ mod tests {
             scan: true,
         };
         let mut p: LineProfile<3> = LineProfile::new();
-        p.reset(3, 60);
+        p.reset(3, 60, 0);
         // Column 0 on row 81 (pfc 39 for a 240-row frame), column 2 none.
         p.push_row(81, &[200, 0, 0], &[Run { start: 0, end: 1 }], 10);
         p.push_row(130, &[0, 200, 0], &[Run { start: 1, end: 2 }], 10);

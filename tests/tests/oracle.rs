@@ -416,6 +416,56 @@ struct DetCase {
     connectivity: Connectivity,
     min_area: u32,
     max_area_fraction: f32,
+    /// `Config::smooth` (1 = the frame's scores as they are).
+    smooth: u8,
+    /// `Config::ridge` (0 = off).
+    ridge: u8,
+}
+
+/// The score image of the stripe as the kernel's documentation defines it,
+/// written out plainly: each row's grey values averaged over `smooth`
+/// columns (clipped at the ends, rounded half up), then each pixel minus the
+/// higher of the pixels `ridge` rows above and below it inside the stripe
+/// (saturating; a missing neighbour is left out).
+fn reference_scores(
+    frame: &[u8],
+    w: usize,
+    (top, bottom): (usize, usize),
+    smooth: u8,
+    ridge: u8,
+) -> Vec<u8> {
+    let half = (smooth / 2) as usize;
+    let mut sm = vec![0u8; (bottom - top) * w];
+    for y in top..bottom {
+        for x in 0..w {
+            let lo = x.saturating_sub(half);
+            let hi = (x + half).min(w - 1);
+            let sum: u32 = frame[y * w + lo..=y * w + hi]
+                .iter()
+                .map(|&v| v as u32)
+                .sum();
+            let n = (hi - lo + 1) as u32;
+            sm[(y - top) * w + x] = ((sum as f64) / n as f64).round() as u8;
+        }
+    }
+    if ridge == 0 {
+        return sm;
+    }
+    let d = ridge as usize;
+    let rows = bottom - top;
+    let mut out = vec![0u8; rows * w];
+    for y in 0..rows {
+        for x in 0..w {
+            let c = sm[y * w + x];
+            let above = (y >= d).then(|| sm[(y - d) * w + x]);
+            let below = (y + d < rows).then(|| sm[(y + d) * w + x]);
+            out[y * w + x] = match (above, below) {
+                (None, None) => c,
+                (a, b) => c.saturating_sub(a.unwrap_or(0).max(b.unwrap_or(0))),
+            };
+        }
+    }
+    out
 }
 
 /// Runs `Det` on `frame` and compares with the reference on the thresholded
@@ -449,6 +499,8 @@ fn check_detector_here(
     cfg.connectivity = k.connectivity;
     cfg.min_area = k.min_area;
     cfg.max_area_fraction = k.max_area_fraction;
+    cfg.smooth = k.smooth;
+    cfg.ridge = k.ridge;
     // Written out, not taken from Config: floor(F × stripe area), inclusive.
     let max_px = (k.max_area_fraction as f64 * ((bottom - top) * w) as f64).floor() as u32;
     let mut det = match Det::new(cfg) {
@@ -462,7 +514,7 @@ fn check_detector_here(
     let mask = Mask {
         w,
         h: bottom - top,
-        px: frame[top * w..bottom * w]
+        px: reference_scores(frame, w, (top, bottom), k.smooth, k.ridge)
             .iter()
             .map(|&v| v > k.threshold)
             .collect(),
@@ -540,6 +592,9 @@ fn check_mask(name: &str, m: &Mask) -> usize {
                         connectivity,
                         min_area: 1,
                         max_area_fraction: 1.0,
+                        // The shapes as drawn.
+                        smooth: 1,
+                        ridge: 0,
                     };
                     n += check_detector(name, &frame, m.w, m.h, k)?;
                 }
@@ -876,6 +931,8 @@ fn density_sweep() {
                 connectivity,
                 min_area: 1,
                 max_area_fraction: 1.0,
+                smooth: 1,
+                ridge: 0,
             };
             n += check_detector("full-frame-noise", &frame, 1640, 1232, k).unwrap();
         }
@@ -1007,6 +1064,8 @@ proptest! {
         eight in any::<bool>(),
         min_area in prop_oneof![3 => Just(1u32), 1 => Just(0u32), 3 => 0u32..8, 1 => 0u32..200],
         frac in prop_oneof![2 => Just(1.0f32), 1 => 0.001f32..0.05, 2 => 0.05f32..1.0],
+        smooth in prop_oneof![3 => Just(1u8), 2 => (1u8..=15).prop_map(|k| 2 * k + 1)],
+        ridge in prop_oneof![3 => Just(0u8), 2 => 1u8..=15],
     ) {
         let m = random_mask(w, h, seed, tex, density);
         let frame = grey_frame(w, h, seed, t, &m);
@@ -1019,6 +1078,8 @@ proptest! {
             connectivity: if eight { Connectivity::Eight } else { Connectivity::Four },
             min_area,
             max_area_fraction: frac,
+            smooth,
+            ridge,
         };
         check_detector("random-grey", &frame, w, h, k).map_err(TestCaseError::fail)?;
     }
@@ -1056,6 +1117,7 @@ proptest! {
         cfg.corridor = Span::new(0, w as u16);
         cfg.connectivity = c;
         cfg.min_area = 1;
+        (cfg.smooth, cfg.ridge) = (1, 0); // the mask as drawn
         let mut d = Box::new(Detector::<64, 3, 5, 4>::new(cfg).unwrap());
         let s = d.process_frame(&m.to_frame(), w, false).unwrap();
         let f = s.flags;
@@ -1142,6 +1204,7 @@ fn detector_overflows_are_flagged() {
     cfg.corridor = Span::new(0, 16);
     cfg.connectivity = Connectivity::Four;
     cfg.min_area = 1;
+    (cfg.smooth, cfg.ridge) = (1, 0); // the checkerboard as drawn
     let frame = m.to_frame();
     let s = Detector::<16, 7, 14, 64>::new(cfg)
         .unwrap()
