@@ -269,10 +269,6 @@ pub struct SteeringParams {
     /// in the image; with the laser *below* the camera it is seen lower.
     /// Default `true`.
     pub nearer_is_up: bool,
-    /// A known floor line (from `calibrate stripe`), and how far (rows) this
-    /// frame's floor may be from it. Without one the floor is found in each
-    /// frame.
-    pub prior: Option<(FloorLine, f32)>,
     /// Hysteresis for sequences; `None` for independent frames.
     pub hysteresis: Option<Hysteresis>,
 }
@@ -287,7 +283,6 @@ impl Default for SteeringParams {
             min_line: 0.1,
             max_bow: 0.03,
             nearer_is_up: true,
-            prior: None,
             hysteresis: None,
         }
     }
@@ -324,6 +319,12 @@ pub struct Steering<const W: usize> {
     params: SteeringParams,
     class: [Class; W],
     rows: [f32; W],
+    /// Calibrated floor row per column (see [`Steering::set_prior`]).
+    prior: [f32; W],
+    /// Columns and band of the prior; `None`: no prior.
+    prior_of: Option<(u16, f32)>,
+    /// This frame's floor row per column.
+    floor: [f32; W],
     held: Option<Decision>,
     pending: Option<(Decision, u8)>,
 }
@@ -336,6 +337,9 @@ impl<const W: usize> Steering<W> {
             params,
             class: [Class::Missing; W],
             rows: [f32::NAN; W],
+            prior: [f32::NAN; W],
+            prior_of: None,
+            floor: [f32::NAN; W],
             held: None,
             pending: None,
         }
@@ -350,6 +354,98 @@ impl<const W: usize> Steering<W> {
     pub fn reset(&mut self) {
         self.held = None;
         self.pending = None;
+    }
+
+    /// Sets the calibrated floor: the row the line takes on a clear floor,
+    /// per column, for frames `width` columns wide (`rows(x)`, `None` where
+    /// it was not seen: filled in linearly from the nearest known columns),
+    /// and how far (rows) a frame's floor may be from it at either end of
+    /// the line (the robot's pitch and roll on uneven ground). From then on
+    /// the floor of every frame is this shape moved by a small straight
+    /// correction, which can be told from an obstacle across most of the
+    /// view — a single frame cannot.
+    pub fn set_prior(
+        &mut self,
+        width: u16,
+        rows: impl Fn(u16) -> Option<f32>,
+        band: f32,
+    ) -> Result<(), PriorError> {
+        let w = width as usize;
+        if w == 0 || w > W {
+            return Err(PriorError::Width);
+        }
+        if !(band.is_finite() && band > 0.0) {
+            return Err(PriorError::Band);
+        }
+        let mut known = 0usize;
+        for x in 0..width {
+            let r = rows(x).filter(|r| r.is_finite());
+            self.prior[x as usize] = r.unwrap_or(f32::NAN);
+            known += r.is_some() as usize;
+        }
+        if known < 2 || (known as f32) < 0.2 * w as f32 {
+            return Err(PriorError::TooFewColumns {
+                known: known as u16,
+            });
+        }
+        fill_gaps(&mut self.prior[..w]);
+        self.prior_of = Some((width, band));
+        Ok(())
+    }
+
+    /// Calibrates on a frame of a clear floor: its usable line points become
+    /// the prior (see [`set_prior`](Self::set_prior)).
+    pub fn calibrate(
+        &mut self,
+        profile: &LineProfile<W>,
+        summary: &FrameSummary,
+        band: f32,
+    ) -> Result<(), PriorError> {
+        if summary.flags.overflow() {
+            return Err(PriorError::TooFewColumns { known: 0 });
+        }
+        let width = profile.width().min(W as u16);
+        self.usable_points(profile, width);
+        let rows = self.rows;
+        self.set_prior(
+            width,
+            |x| Some(rows[x as usize]).filter(|r| !r.is_nan()),
+            band,
+        )
+    }
+
+    /// Forgets the calibrated floor.
+    pub fn clear_prior(&mut self) {
+        self.prior_of = None;
+    }
+
+    /// The calibrated floor row of column `x`, if a prior is set.
+    pub fn prior_row(&self, x: u16) -> Option<f32> {
+        let (w, _) = self.prior_of?;
+        (x < w).then(|| self.prior[x as usize])
+    }
+
+    /// The floor row of column `x` in the last judged frame (`None` when it
+    /// had no floor).
+    pub fn floor_row(&self, x: u16) -> Option<f32> {
+        self.floor.get(x as usize).copied().filter(|r| !r.is_nan())
+    }
+
+    /// Usable points into `self.rows`: a column's point counts when a
+    /// neighbour within two columns has a point within two rows.
+    fn usable_points(&mut self, profile: &LineProfile<W>, width: u16) {
+        for x in 0..width {
+            let row = profile.at(x).and_then(|pt| {
+                let lo = x.saturating_sub(2);
+                let hi = (x + 2).min(width - 1);
+                (lo..=hi)
+                    .filter(|&n| n != x)
+                    .filter_map(|n| profile.at(n))
+                    .any(|q| libm::fabsf(q.row - pt.row) <= 2.0)
+                    .then_some(pt.row)
+            });
+            self.rows[x as usize] = row.unwrap_or(f32::NAN);
+        }
     }
 
     /// Judges one finished frame.
@@ -416,18 +512,7 @@ impl<const W: usize> Steering<W> {
             .floor_tolerance
             .unwrap_or_else(|| (cfg.height as f32 * 0.01).max(3.0));
         // 1. usable points
-        for x in 0..width {
-            let row = profile.at(x).and_then(|pt| {
-                let lo = x.saturating_sub(2);
-                let hi = (x + 2).min(width - 1);
-                (lo..=hi)
-                    .filter(|&n| n != x)
-                    .filter_map(|n| profile.at(n))
-                    .any(|q| libm::fabsf(q.row - pt.row) <= 2.0)
-                    .then_some(pt.row)
-            });
-            self.rows[x as usize] = row.unwrap_or(f32::NAN);
-        }
+        self.usable_points(profile, width);
         let rows = &self.rows[..w];
         let usable = |x: u16| -> Option<f32> {
             let r = rows[x as usize];
@@ -439,8 +524,23 @@ impl<const W: usize> Steering<W> {
         }
         // 2. the floor line
         let max_sag = cfg.height as f32 * p.max_bow;
-        let Some(floor) = fit_floor(&p, width, tol, max_sag, n_usable, &usable) else {
+        let prior = match self.prior_of {
+            Some((pw, band)) if pw == width => Some((&self.prior[..w], band)),
+            _ => None,
+        };
+        let Some(fit) = fit_floor(&p, width, tol, max_sag, n_usable, &usable, prior) else {
+            self.floor[..w].fill(f32::NAN);
             return Verdict::stop(Reason::NoLine);
+        };
+        for x in 0..width {
+            let base = prior.map_or(0.0, |(t, _)| t[x as usize]);
+            self.floor[x as usize] = base + fit.row(x as f32);
+        }
+        let floor_rows = &self.floor[..w];
+        let floor = match prior {
+            None => fit,
+            // The reported line: the floor's best quadratic.
+            Some(_) => fit_quadratic(width, |x| Some(floor_rows[x as usize])).unwrap_or(fit),
         };
         // 3. classify
         let mut floor_cols = 0usize;
@@ -448,7 +548,7 @@ impl<const W: usize> Steering<W> {
             let c = match usable(x) {
                 None => Class::Missing,
                 Some(r) => {
-                    let d = r - floor.row(x as f32);
+                    let d = r - floor_rows[x as usize];
                     if libm::fabsf(d) <= tol {
                         Class::Floor
                     } else if (d < 0.0) == p.nearer_is_up {
@@ -554,7 +654,14 @@ impl<const W: usize> Steering<W> {
     }
 }
 
-/// Consensus fit of the floor line over the usable points.
+/// With a prior, the support (fraction of the width) a candidate floor line
+/// needs to count.
+const PRIOR_SUPPORT: f32 = 0.03;
+
+/// Consensus fit of the floor. Without a prior it returns the floor line;
+/// with one (`prior`: the calibrated row per column and the band), the
+/// straight correction to add to it.
+#[allow(clippy::too_many_arguments)]
 fn fit_floor(
     p: &SteeringParams,
     width: u16,
@@ -562,39 +669,42 @@ fn fit_floor(
     max_sag: f32,
     n_usable: usize,
     usable: &dyn Fn(u16) -> Option<f32>,
+    prior: Option<(&[f32], f32)>,
 ) -> Option<FloorLine> {
+    // Rows relative to the prior (as they are without one); candidates and
+    // fits are of these, so without a prior the correction is the line.
+    let rel = |x: u16| -> Option<f32> {
+        let r = usable(x)?;
+        Some(prior.map_or(r, |(t, _)| r - t[x as usize]))
+    };
     // Candidate lines through pairs of usable points a fixed fraction of
     // the width apart, at evenly spread positions: deterministic.
     const CANDIDATES: u16 = 48;
     let step = (width / CANDIDATES).max(1);
     let span = (width / 3).max(1);
-    let count = |line: &FloorLine| -> (usize, f32) {
-        let mut n = 0usize;
-        let mut sum = 0.0f32;
-        for x in 0..width {
-            if let Some(r) = usable(x) {
-                if libm::fabsf(r - line.row(x as f32)) <= tol {
-                    n += 1;
-                    sum += r;
-                }
-            }
-        }
-        (n, if n > 0 { sum / n as f32 } else { 0.0 })
+    let count = |line: &FloorLine| -> usize {
+        (0..width)
+            .filter(|&x| rel(x).is_some_and(|r| libm::fabsf(r - line.row(x as f32)) <= tol))
+            .count()
     };
-    let near_prior = |line: &FloorLine| -> bool {
-        match p.prior {
-            None => true,
-            Some((pl, band)) => {
-                let w = width as f32 - 1.0;
-                libm::fabsf(line.row(0.0) - pl.row(0.0)) <= band
-                    && libm::fabsf(line.row(w) - pl.row(w)) <= band
-            }
-        }
+    // With a prior, a correction must stay within the band at both ends.
+    let band_ok = |corr: &FloorLine| -> bool {
+        prior.is_none_or(|(_, band)| {
+            let w = width as f32 - 1.0;
+            libm::fabsf(corr.row(0.0)) <= band && libm::fabsf(corr.row(w)) <= band
+        })
     };
-    // (inliers, mean row, line) of the best and of the farthest good one.
-    let mut cands: heapless::Vec<(usize, f32, FloorLine), { CANDIDATES as usize * 2 }> =
+    let mut cands: heapless::Vec<(usize, FloorLine), { CANDIDATES as usize * 3 + 1 }> =
         heapless::Vec::new();
     let mut best = 0usize;
+    let mut consider = |corr: FloorLine| {
+        if band_ok(&corr) {
+            let n = count(&corr);
+            best = best.max(n);
+            let _ = cands.push((n, corr));
+        }
+    };
+    let find = |from: u16| (from..width.min(from + step)).find_map(|x| rel(x).map(|r| (x, r)));
     let mut x0 = 0u16;
     while x0 < width {
         for dir in [1i32, -1] {
@@ -602,11 +712,7 @@ fn fit_floor(
             if x1 < 0 || x1 >= width as i32 {
                 continue;
             }
-            let x1 = x1 as u16;
-            // nearest usable points at or after x0 / x1
-            let find =
-                |from: u16| (from..width.min(from + step)).find_map(|x| usable(x).map(|r| (x, r)));
-            let (Some((xa, ra)), Some((xb, rb))) = (find(x0), find(x1)) else {
+            let (Some((xa, ra)), Some((xb, rb))) = (find(x0), find(x1 as u16)) else {
                 continue;
             };
             if xa == xb {
@@ -616,23 +722,32 @@ fn fit_floor(
             if libm::fabsf(b) > 0.35 {
                 continue; // steeper than any floor line a level camera sees
             }
-            let line = FloorLine::straight(ra - b * xa as f32, b);
-            if !near_prior(&line) {
-                continue;
+            consider(FloorLine::straight(ra - b * xa as f32, b));
+        }
+        // With a prior: the calibrated floor moved up or down through one
+        // point (pitch alone), so that a short stretch of floor suffices.
+        if prior.is_some() {
+            if let Some((_, ra)) = find(x0) {
+                consider(FloorLine::straight(ra, 0.0));
             }
-            let (n, mean) = count(&line);
-            best = best.max(n);
-            let _ = cands.push((n, mean, line));
         }
         x0 += step;
     }
-    if let Some((pl, _)) = p.prior {
-        let (n, mean) = count(&pl);
-        best = best.max(n);
-        let _ = cands.push((n, mean, pl));
+    if prior.is_some() {
+        consider(FloorLine::straight(0.0, 0.0));
     }
     let min_floor = ((p.min_line * width as f32) as usize).max(2).min(n_usable);
-    let good = (best / 2).max(min_floor);
+    // Without a prior, the floor is what most of the line agrees on: lines
+    // with at least half the best support compete. With one, any stretch of
+    // line near the calibrated floor is floor seen between obstacles (a box
+    // wider than the view leaves only a little floor at the ends): a few
+    // percent of the width is enough.
+    let good = match prior {
+        None => (best / 2).max(min_floor),
+        Some(_) => ((PRIOR_SUPPORT * width as f32) as usize)
+            .max(2)
+            .min(best.max(2)),
+    };
     // "Farther" compares the lines' rows at the middle column.
     let mid = width as f32 / 2.0;
     let farther = |a: &FloorLine, b: &FloorLine| {
@@ -643,30 +758,164 @@ fn fit_floor(
             d < -tol
         }
     };
-    let mut pick: Option<(usize, f32, FloorLine)> = None;
-    for &(n, mean, line) in cands.iter() {
+    let mut pick: Option<(usize, FloorLine)> = None;
+    for &(n, line) in cands.iter() {
         if n < good {
             continue;
         }
         pick = match pick {
-            None => Some((n, mean, line)),
-            Some((pn, pm, pl)) => {
+            None => Some((n, line)),
+            Some((pn, pl)) => {
                 // Clearly farther wins; at the same depth, more support wins.
                 let same_depth = libm::fabsf(line.row(mid) - pl.row(mid)) <= tol;
                 if farther(&line, &pl) || (same_depth && n > pn) {
-                    Some((n, mean, line))
+                    Some((n, line))
                 } else {
-                    Some((pn, pm, pl))
+                    Some((pn, pl))
                 }
             }
         };
     }
-    let (_, _, line) = pick?;
+    let (_, line) = pick?;
+    if prior.is_some() {
+        // Keep the calibrated shape; fit only the straight correction.
+        let once = refine_straight(line, width, 2.0 * tol, &rel);
+        return Some(refine_straight(once, width, tol, &rel));
+    }
     // Straight consensus, then a bounded bow for lens distortion: first on
     // a wider band (the bow moves the ends), then on the tolerance.
     let once = refine(line, width, 2.0 * tol, max_sag, usable);
     Some(refine(once, width, tol, max_sag, usable))
 }
+
+/// Least squares of a straight line on the inliers of `line` (within `tol`
+/// rows); an offset only when the inliers span too little of the width to
+/// tell a slope; `line` itself when there are too few.
+fn refine_straight(
+    line: FloorLine,
+    width: u16,
+    tol: f32,
+    rows: &dyn Fn(u16) -> Option<f32>,
+) -> FloorLine {
+    let (mut n, mut sx, mut sy, mut sxx, mut sxy) = (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    for x in 0..width {
+        let Some(r) = rows(x) else { continue };
+        if libm::fabsf(r - line.row(x as f32)) > tol {
+            continue;
+        }
+        let (xf, d) = (x as f64, r as f64);
+        n += 1.0;
+        sx += xf;
+        sy += d;
+        sxx += xf * xf;
+        sxy += xf * d;
+    }
+    if n < 2.0 {
+        return line;
+    }
+    let det = n * sxx - sx * sx;
+    let spread = libm::sqrt((sxx / n - (sx / n) * (sx / n)).max(0.0));
+    if det.abs() < 1e-9 || spread < width as f64 / 8.0 {
+        // One short stretch: an offset only (its slope would be noise).
+        return FloorLine::straight((sy / n) as f32, 0.0);
+    }
+    FloorLine::straight(
+        ((sy * sxx - sx * sxy) / det) as f32,
+        ((n * sxy - sx * sy) / det) as f32,
+    )
+}
+
+/// The least-squares quadratic through `rows` (no bound on its bow).
+fn fit_quadratic(width: u16, rows: impl Fn(u16) -> Option<f32>) -> Option<FloorLine> {
+    let h = (width as f64 - 1.0).max(1.0) / 2.0;
+    let mut m = [[0.0f64; 3]; 3];
+    let mut v = [0.0f64; 3];
+    let mut n = 0usize;
+    for x in 0..width {
+        let Some(r) = rows(x).filter(|r| r.is_finite()) else {
+            continue;
+        };
+        let u = (x as f64 - h) / h;
+        let basis = [1.0, u, u * u];
+        for i in 0..3 {
+            for j in 0..3 {
+                m[i][j] += basis[i] * basis[j];
+            }
+            v[i] += basis[i] * r as f64;
+        }
+        n += 1;
+    }
+    if n < 3 {
+        return None;
+    }
+    let [p0, p1, p2] = solve3(m, v)?;
+    Some(from_unit(p0, p1, p2, h))
+}
+
+/// `row = p0 + p1·u + p2·u²` with `u = (x − h)/h`, as `a + b·x + c·x²`.
+fn from_unit(p0: f64, p1: f64, p2: f64, h: f64) -> FloorLine {
+    FloorLine {
+        a: (p0 - p1 + p2) as f32,
+        b: (p1 / h - 2.0 * p2 / h) as f32,
+        c: (p2 / (h * h)) as f32,
+    }
+}
+
+/// Fills the NaN entries of `rows` linearly between known neighbours, and
+/// with the nearest known value beyond the first and last. At least one
+/// entry must be known.
+fn fill_gaps(rows: &mut [f32]) {
+    let Some(first) = rows.iter().position(|r| !r.is_nan()) else {
+        return;
+    };
+    let v = rows[first];
+    rows[..first].fill(v);
+    let mut last = first;
+    for x in first + 1..rows.len() {
+        if rows[x].is_nan() {
+            continue;
+        }
+        let (a, b) = (rows[last], rows[x]);
+        let n = (x - last) as f32;
+        for (k, r) in rows[last + 1..x].iter_mut().enumerate() {
+            *r = a + (b - a) * (k + 1) as f32 / n;
+        }
+        last = x;
+    }
+    let v = rows[last];
+    rows[last + 1..].fill(v);
+}
+
+/// Why a calibrated floor was refused.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
+pub enum PriorError {
+    /// The width is zero or larger than the steering's capacity.
+    Width,
+    /// The band is not a positive number of rows.
+    Band,
+    /// Too few columns had a floor row (at least 20 % are needed).
+    TooFewColumns {
+        /// Columns with a row.
+        known: u16,
+    },
+}
+
+impl core::fmt::Display for PriorError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            PriorError::Width => f.write_str("floor: width is zero or too large"),
+            PriorError::Band => f.write_str("floor: band must be a positive number of rows"),
+            PriorError::TooFewColumns { known } => write!(
+                f,
+                "floor: only {known} columns have a floor row (20 % of the width needed)"
+            ),
+        }
+    }
+}
+
+impl core::error::Error for PriorError {}
 
 /// Least squares on the inliers of `line` (within `tol` rows), fitting a
 /// quadratic whose bow is at most `max_sag` rows across the width; falls
@@ -717,15 +966,7 @@ fn refine(
             ]
         }
     };
-    // row = p0 + p1·u + p2·u², u = (x − h)/h  →  a + b·x + c·x²
-    let c = p2 / (h * h);
-    let b = p1 / h - 2.0 * p2 / h;
-    let a = p0 - p1 + p2;
-    FloorLine {
-        a: a as f32,
-        b: b as f32,
-        c: c as f32,
-    }
+    from_unit(p0, p1, p2, h)
 }
 
 /// Solves a 3×3 system by Cramer's rule; `None` when singular.

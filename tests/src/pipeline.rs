@@ -40,6 +40,9 @@ pub fn thesis_config(frame: &Frame) -> Config {
     c.connectivity = Connectivity::Eight;
     c.min_area = 101;
     c.max_area_fraction = strict_fraction(0.1, c.stripe_area());
+    // The listing thresholds each pixel as it is.
+    c.smooth = 1;
+    c.ridge = 0;
     c
 }
 
@@ -90,11 +93,11 @@ impl Product {
         Product::new(params, (scene.corridor.0 as f32, scene.corridor.1 as f32))
     }
 
-    /// As [`for_scene`](Self::for_scene), calibrated: the robot's floor line
-    /// is measured once, by the product itself, on a clear level floor (the
+    /// As [`for_scene`](Self::for_scene), calibrated: the robot's floor is
+    /// measured once, by the product itself, on a clear level floor (the
     /// same rig and room, nothing on the floor, no tilt), and given to the
-    /// steering as a prior with a band of 4 % of the height. Returns `None`
-    /// when the calibration frame shows no floor line.
+    /// steering as its prior, per column, with a band of 4 % of the height.
+    /// Returns `None` when the calibration frame shows too little line.
     pub fn calibrated_for_scene(scene: &Scene) -> Option<Product> {
         let mut cal = scene.clone();
         cal.world = cal.world.floor_only();
@@ -102,10 +105,26 @@ impl Product {
         cal.rig.pitch = 0.0;
         let frame = crate::sim::render(&cal);
         let mut p = Product::for_scene(scene);
-        let floor = product_decision(&frame, &mut p).floor?;
-        let mut params = p.params;
-        params.prior = Some((floor, 0.04 * scene.height as f32));
-        Some(Product::new(params, p.corridor))
+        p.calibrate(&frame, 0.04 * scene.height as f32).ok()?;
+        Some(p)
+    }
+
+    /// Calibrates on a clear-floor frame (see
+    /// [`Steering::calibrate`](laserline_kernel::decide::Steering::calibrate)).
+    pub fn calibrate(&mut self, frame: &Frame, band: f32) -> Result<(), String> {
+        let cfg = self.config(frame).ok_or("frame size")?;
+        let mut det = Box::new(SimDetector::new(cfg).map_err(|e| e.to_string())?);
+        let s = det
+            .process_frame(&frame.data, frame.stride(), true)
+            .map_err(|e| e.to_string())?;
+        self.steering
+            .calibrate(det.profile(), &s, band)
+            .map_err(|e| e.to_string())
+    }
+
+    /// The calibrated floor row at column `x`, if calibrated.
+    pub fn prior_row(&self, x: u16) -> Option<f32> {
+        self.steering.prior_row(x)
     }
 
     /// The steering parameters in force.

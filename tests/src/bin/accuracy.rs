@@ -129,7 +129,10 @@ fn main() -> ExitCode {
     if let Some(total) = light.last() {
         println!("\n{}", summary("ours on YUYV", total, &total.ours_yuyv));
         if a.calibrated {
-            println!("{}", summary("ours calibrated", total, &total.ours_calibrated));
+            println!(
+                "{}",
+                summary("ours calibrated", total, &total.ours_calibrated)
+            );
             for r in &light[..light.len() - 1] {
                 println!("  {}", summary(&r.name, r, &r.ours_calibrated));
             }

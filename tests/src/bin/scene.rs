@@ -88,8 +88,36 @@ fn main() -> ExitCode {
         .collect();
     println!("    truth rows (column:row/floor row) {}", probe.join(" "));
     let v = product_decision(&shot.frame, &mut Product::for_scene(&scene));
+    explain("ours", &v, w);
+    match Product::calibrated_for_scene(&scene) {
+        Some(mut p) => {
+            let probe: Vec<String> = (0..w as u16)
+                .step_by((w as usize / 8).max(1))
+                .map(|x| format!("{x}:{:.1}", p.prior_row(x).unwrap_or(f32::NAN)))
+                .collect();
+            println!("  calibration floor rows {}", probe.join(" "));
+            explain("ours calibrated", &product_decision(&shot.frame, &mut p), w);
+        }
+        None => println!("  ours calibrated: no floor line on the calibration frame"),
+    }
+    println!("  thesis: {}", thesis_decision(&shot.frame).as_str());
+    if let Some(path) = out {
+        let img = image::RgbImage::from_raw(w, h, shot.frame.data.clone());
+        match img.map(|i| i.save(&path)) {
+            Some(Ok(())) => {}
+            Some(Err(e)) => {
+                eprintln!("scene: {path}: {e}");
+                return ExitCode::from(1);
+            }
+            None => return ExitCode::from(1),
+        }
+    }
+    ExitCode::SUCCESS
+}
+
+fn explain(name: &str, v: &laserline_kernel::decide::Verdict, w: u32) {
     println!(
-        "  ours: {} ({}), blocked {}, coverage {:.2}, free L/R {:.2}/{:.2}, floor {:?}",
+        "  {name}: {} ({}), blocked {}, coverage {:.2}, free L/R {:.2}/{:.2}, floor {:?}",
         v.decision.as_str(),
         v.reason.as_str(),
         v.corridor_blocked,
@@ -108,17 +136,4 @@ fn main() -> ExitCode {
             g.seen
         );
     }
-    println!("  thesis: {}", thesis_decision(&shot.frame).as_str());
-    if let Some(path) = out {
-        let img = image::RgbImage::from_raw(w, h, shot.frame.data.clone());
-        match img.map(|i| i.save(&path)) {
-            Some(Ok(())) => {}
-            Some(Err(e)) => {
-                eprintln!("scene: {path}: {e}");
-                return ExitCode::from(1);
-            }
-            None => return ExitCode::from(1),
-        }
-    }
-    ExitCode::SUCCESS
 }
