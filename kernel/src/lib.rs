@@ -18,6 +18,9 @@
 //!   8-connected) and keeps area, bounding box and centroid sums per blob;
 //!   no label image is written and finished blobs leave at once.
 //! * [`line`] keeps, per column, the sub-pixel row and strength of the line.
+//! * [`smooth`] averages the scores along the row (the line is horizontal,
+//!   noise is not); [`ridge`] scores a pixel against the rows `d` above and
+//!   below it, so that surfaces fade and a thin line stays.
 //! * [`threshold`] picks the threshold from the stripe's own statistics.
 //! * [`band`] finds the rows the line occupies on clear-floor frames, to
 //!   choose the stripe.
@@ -76,7 +79,9 @@ pub mod label;
 pub mod line;
 pub mod pixel;
 pub mod range;
+pub mod ridge;
 pub mod runs;
+pub mod smooth;
 pub mod strobe;
 pub mod threshold;
 

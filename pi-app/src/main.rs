@@ -30,7 +30,7 @@ struct Cli {
 enum Command {
     /// Run the detector on image files or folders (PNG, JPEG, PPM/PGM), one
     /// JSON line per frame on stdout.
-    Replay(replay::ReplayArgs),
+    Replay(Box<replay::ReplayArgs>),
     /// Live capture from a V4L2 camera (or raw frames on stdin): a JSON
     /// line per frame on stdout, steering and laser on GPIO pins.
     Run(Box<run::RunArgs>),
@@ -61,7 +61,7 @@ fn main() -> ExitCode {
         }
     };
     let result = match cli.command {
-        Command::Replay(a) => replay::run(a),
+        Command::Replay(a) => replay::run(*a),
         Command::Run(a) => run::run(*a),
         Command::Devices => {
             capture::list_devices(&mut std::io::stdout().lock()).map(|_| ExitCode::SUCCESS)

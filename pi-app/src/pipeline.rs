@@ -443,7 +443,17 @@ mod tests {
                 height: h as u32,
                 format: PixelFormat::Gray8,
             };
-            let mut p = Pipeline::new(args(&["--laser-off", off_s, "--stripe", "0.5:1"])).unwrap();
+            let mut p = Pipeline::new(args(&[
+                "--laser-off",
+                off_s,
+                "--stripe",
+                "0.5:1",
+                "--ridge",
+                "0",
+                "--smooth",
+                "1",
+            ]))
+            .unwrap();
             let o = p.process("t", &f, None, true).unwrap();
             (
                 o.line.runs,

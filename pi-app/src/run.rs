@@ -1286,7 +1286,9 @@ mod tests {
 
     #[test]
     fn a_laser_off_frame_is_subtracted_in_run() {
-        // Ambient 150 everywhere: without the reference every pixel is laser.
+        // Ambient 150 everywhere: without the reference every pixel is laser
+        // (with the ridge score off: it would take the flat ambient away
+        // by itself).
         let dir = tempfile::tempdir().unwrap();
         let off = dir.path().join("off.png");
         image::GrayImage::from_pixel(W, H, image::Luma([150]))
@@ -1305,7 +1307,7 @@ mod tests {
             opts(),
             &pins,
             &AtomicUsize::new(0),
-            detect_args(&["--laser-off", off_s, "--stripe", "0.5:1"]),
+            detect_args(&["--laser-off", off_s, "--stripe", "0.5:1", "--ridge", "0"]),
         );
         assert_eq!(decisions(&lines), ["forward/clear", "forward/clear"]);
         // Only row 32 is laser: one run, the floor line on it.
@@ -1319,7 +1321,7 @@ mod tests {
             opts(),
             &pins,
             &AtomicUsize::new(0),
-            detect_args(&["--stripe", "0.5:1"]),
+            detect_args(&["--stripe", "0.5:1", "--ridge", "0"]),
         );
         assert_eq!(lines[0]["runs"], 20, "{}", lines[0]);
         // A reference of another size or format is named before streaming.
