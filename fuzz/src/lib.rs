@@ -103,7 +103,11 @@ pub fn score_row(
                 };
                 match channel {
                     Channel::Red => r,
-                    Channel::Redness => r.saturating_sub(g.max(b)),
+                    // Above the knee at 192 a clipped (white) pixel scores
+                    // 2·(R − 192) at least.
+                    Channel::Redness => {
+                        r.saturating_sub(g.max(b)).max(clamp(2 * (r as i32 - 192)))
+                    }
                     Channel::Luma => ((77 * r as u32 + 150 * g as u32 + 29 * b as u32) >> 8) as u8,
                     _ => return None,
                 }
@@ -121,7 +125,11 @@ pub fn score_row(
                     Channel::Luma => y,
                     Channel::Cr => clamp(2 * v),
                     // BT.601 in 1/256 units: R−G = 0.344U' + 2.116V', R−B = 1.402V' − 1.772U'.
-                    Channel::Redness => clamp((88 * u + 542 * v).min(359 * v - 454 * u) >> 8),
+                    Channel::Redness => {
+                        let red = clamp(y as i32 + ((359 * v) >> 8)) as i32;
+                        clamp((88 * u + 542 * v).min(359 * v - 454 * u) >> 8)
+                            .max(clamp(2 * (red - 192)))
+                    }
                     Channel::Red => clamp(y as i32 + ((359 * v) >> 8)),
                     _ => return None,
                 }

@@ -389,6 +389,14 @@ impl<const W: usize> Steering<W> {
             });
         }
         fill_gaps(&mut self.prior[..w]);
+        // The floor is smooth across the image, its measurement is not:
+        // a running median (a speck, a reflection) then a running mean.
+        let r = (w / 64).clamp(1, PRIOR_RADIUS_MAX);
+        self.floor[..w].copy_from_slice(&self.prior[..w]);
+        running_median(&self.floor[..w], &mut self.prior[..w], r);
+        self.floor[..w].copy_from_slice(&self.prior[..w]);
+        running_mean(&self.floor[..w], &mut self.prior[..w], r);
+        self.floor[..w].fill(f32::NAN);
         self.prior_of = Some((width, band));
         Ok(())
     }
@@ -510,7 +518,7 @@ impl<const W: usize> Steering<W> {
         let p = self.params;
         let tol = p
             .floor_tolerance
-            .unwrap_or_else(|| (cfg.height as f32 * 0.01).max(3.0));
+            .unwrap_or_else(|| (cfg.height as f32 * 0.007).max(2.0));
         // 1. usable points
         self.usable_points(profile, width);
         let rows = &self.rows[..w];
@@ -687,11 +695,15 @@ fn fit_floor(
             .filter(|&x| rel(x).is_some_and(|r| libm::fabsf(r - line.row(x as f32)) <= tol))
             .count()
     };
-    // With a prior, a correction must stay within the band at both ends.
+    // With a prior, a correction moves the floor by at most the band in the
+    // middle (pitch) and turns it by at most the band at either end (roll).
     let band_ok = |corr: &FloorLine| -> bool {
         prior.is_none_or(|(_, band)| {
             let w = width as f32 - 1.0;
-            libm::fabsf(corr.row(0.0)) <= band && libm::fabsf(corr.row(w)) <= band
+            let m = corr.row(w / 2.0);
+            libm::fabsf(m) <= band
+                && libm::fabsf(corr.row(0.0) - m) <= band
+                && libm::fabsf(corr.row(w) - m) <= band
         })
     };
     let mut cands: heapless::Vec<(usize, FloorLine), { CANDIDATES as usize * 3 + 1 }> =
@@ -758,6 +770,36 @@ fn fit_floor(
             d < -tol
         }
     };
+    if prior.is_some() {
+        // The best-supported correction is the floor, unless a farther one
+        // that is also closer to the calibrated floor has enough support:
+        // then the best one is an obstacle as wide as most of the view.
+        let dev = |c: &FloorLine| {
+            let w = width as f32 - 1.0;
+            (libm::fabsf(c.row(0.0)) + libm::fabsf(c.row(mid)) + libm::fabsf(c.row(w))) / 3.0
+        };
+        let mut top: Option<(usize, FloorLine)> = None;
+        for &(n, c) in cands.iter() {
+            top = match top {
+                Some((tn, tc)) if tn > n || (tn == n && dev(&tc) <= dev(&c)) => Some((tn, tc)),
+                _ => Some((n, c)),
+            };
+        }
+        let (_, main) = top?;
+        let mut pick = main;
+        for &(n, c) in cands.iter() {
+            if n >= good && farther(&c, &main) && dev(&c) < dev(&pick) {
+                pick = c;
+            }
+        }
+        // First on a wider band (the candidate's slope is only as good as
+        // its two points), then on the tolerance.
+        let mut line = refine_straight(pick, width, 2.0 * tol, &rel);
+        for _ in 0..2 {
+            line = refine_straight(line, width, tol, &rel);
+        }
+        return Some(line);
+    }
     let mut pick: Option<(usize, FloorLine)> = None;
     for &(n, line) in cands.iter() {
         if n < good {
@@ -777,11 +819,6 @@ fn fit_floor(
         };
     }
     let (_, line) = pick?;
-    if prior.is_some() {
-        // Keep the calibrated shape; fit only the straight correction.
-        let once = refine_straight(line, width, 2.0 * tol, &rel);
-        return Some(refine_straight(once, width, tol, &rel));
-    }
     // Straight consensus, then a bounded bow for lens distortion: first on
     // a wider band (the bow moves the ends), then on the tolerance.
     let once = refine(line, width, 2.0 * tol, max_sag, usable);
@@ -858,6 +895,34 @@ fn from_unit(p0: f64, p1: f64, p2: f64, h: f64) -> FloorLine {
         a: (p0 - p1 + p2) as f32,
         b: (p1 / h - 2.0 * p2 / h) as f32,
         c: (p2 / (h * h)) as f32,
+    }
+}
+
+/// Largest radius (columns) of the prior's smoothing.
+const PRIOR_RADIUS_MAX: usize = 31;
+
+/// `out[x]` = median of `src[x − r ..= x + r]` (clipped at the ends).
+fn running_median(src: &[f32], out: &mut [f32], r: usize) {
+    let mut win = [0.0f32; 2 * PRIOR_RADIUS_MAX + 1];
+    for (x, o) in out.iter_mut().enumerate() {
+        let (lo, hi) = (x.saturating_sub(r), (x + r).min(src.len() - 1));
+        let n = hi - lo + 1;
+        let w = &mut win[..n];
+        w.copy_from_slice(&src[lo..=hi]);
+        w.sort_unstable_by(|a, b| a.total_cmp(b));
+        *o = if n % 2 == 1 {
+            w[n / 2]
+        } else {
+            0.5 * (w[n / 2 - 1] + w[n / 2])
+        };
+    }
+}
+
+/// `out[x]` = mean of `src[x − r ..= x + r]` (clipped at the ends).
+fn running_mean(src: &[f32], out: &mut [f32], r: usize) {
+    for (x, o) in out.iter_mut().enumerate() {
+        let (lo, hi) = (x.saturating_sub(r), (x + r).min(src.len() - 1));
+        *o = src[lo..=hi].iter().sum::<f32>() / (hi - lo + 1) as f32;
     }
 }
 

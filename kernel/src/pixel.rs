@@ -8,12 +8,19 @@
 //! | channel | score |
 //! | --- | --- |
 //! | [`Channel::Red`] | R |
-//! | [`Channel::Redness`] | R − max(G, B), saturating at 0 |
+//! | [`Channel::Redness`] | max(R − max(G, B), 2 · (R − 192)), saturating at 0 |
 //! | [`Channel::Luma`] | Y (BT.601, `(77R + 150G + 29B) >> 8` for RGB) |
 //! | [`Channel::Cr`] | 2 · (V − 128), saturating at 0 and 255 (YUV formats only) |
 //!
+//! Redness has a knee at 192: a laser bright enough to clip the sensor is
+//! white in its core (bloom fills green and blue), where R − max(G, B) is
+//! about zero. A pixel whose red is near saturation has lost its colour,
+//! so it scores by how close to saturation it is (126 at 255). A broad
+//! bright surface that clips as well is taken away by the ridge score
+//! ([`crate::ridge`]), which keeps only what is thin.
+//!
 //! For YUYV/UYVY, [`Channel::Redness`] is computed from the chroma bytes
-//! alone: with BT.601, R − G = 0.344·U' + 2.116·V' and R − B = 1.402·V' −
+//! alone (and the knee from the red it implies, below): with BT.601, R − G = 0.344·U' + 2.116·V' and R − B = 1.402·V' −
 //! 1.772·U' (U' = U − 128, V' = V − 128); Y cancels, so no RGB conversion is
 //! needed. [`Channel::Red`] for YUV is Y + 1.402·V'.
 
@@ -117,9 +124,18 @@ impl core::fmt::Display for PixelError {
 
 impl core::error::Error for PixelError {}
 
+/// Where the redness knee starts (see the module documentation).
+pub const CLIP_KNEE: u8 = 192;
+
+/// `2 · (x − CLIP_KNEE)`, saturating at 0.
+#[inline(always)]
+fn clipped(x: u8) -> u8 {
+    x.saturating_sub(CLIP_KNEE).saturating_mul(2)
+}
+
 #[inline(always)]
 fn redness(r: u8, g: u8, b: u8) -> u8 {
-    r.saturating_sub(g.max(b))
+    r.saturating_sub(g.max(b)).max(clipped(r))
 }
 
 #[inline(always)]
@@ -212,7 +228,10 @@ fn score_yuv(src: &[u8], out: &mut [u8], channel: Channel, format: PixelFormat) 
     match channel {
         Channel::Luma => each!(|p| p[y0], p[y1]),
         Channel::Cr => each!(|p| yuv_cr(p[v]), yuv_cr(p[v])),
-        Channel::Redness => each!(|p| yuv_redness(p[u], p[v]), yuv_redness(p[u], p[v])),
+        Channel::Redness => each!(
+            |p| yuv_redness(p[u], p[v]).max(clipped(yuv_red(p[y0], p[v]))),
+            yuv_redness(p[u], p[v]).max(clipped(yuv_red(p[y1], p[v])))
+        ),
         Channel::Red => each!(|p| yuv_red(p[y0], p[v]), yuv_red(p[y1], p[v])),
     }
 }

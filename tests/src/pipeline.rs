@@ -60,6 +60,11 @@ pub fn thesis_decision(frame: &Frame) -> Decision {
     }
 }
 
+/// How far (fraction of the height) a frame's floor may be from the
+/// calibrated one, in the middle and at the ends: the pitch and roll of a
+/// robot on uneven ground (±0.02 rad is ±10 rows at 480 for the Pi camera).
+pub const PRIOR_BAND: f32 = 0.04;
+
 /// The product pipeline's state: detector and steering for a robot build.
 pub struct Product {
     params: SteeringParams,
@@ -96,7 +101,8 @@ impl Product {
     /// As [`for_scene`](Self::for_scene), calibrated: the robot's floor is
     /// measured once, by the product itself, on a clear level floor (the
     /// same rig and room, nothing on the floor, no tilt), and given to the
-    /// steering as its prior, per column, with a band of 4 % of the height.
+    /// steering as its prior, per column, with a band of [`PRIOR_BAND`] of
+    /// the height.
     /// Returns `None` when the calibration frame shows too little line.
     pub fn calibrated_for_scene(scene: &Scene) -> Option<Product> {
         let mut cal = scene.clone();
@@ -105,7 +111,7 @@ impl Product {
         cal.rig.pitch = 0.0;
         let frame = crate::sim::render(&cal);
         let mut p = Product::for_scene(scene);
-        p.calibrate(&frame, 0.04 * scene.height as f32).ok()?;
+        p.calibrate(&frame, PRIOR_BAND * scene.height as f32).ok()?;
         Some(p)
     }
 

@@ -142,8 +142,12 @@ fn main() -> ExitCode {
         println!();
         for o in &outcomes {
             let mark = |d: laserline_kernel::Decision| if d == o.expected { ' ' } else { '*' };
+            let cal = o
+                .ours_calibrated
+                .map(|d| format!(" calibrated {:<8}{}", d.as_str(), mark(d)))
+                .unwrap_or_default();
             println!(
-                "{:>5} {:<7} expected {:<8} ours {:<8}{} thesis {:<8}{} {}",
+                "{:>5} {:<7} expected {:<8} ours {:<8}{}{cal} thesis {:<8}{} {}",
                 o.index,
                 o.light,
                 o.expected.as_str(),
