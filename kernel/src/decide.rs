@@ -553,10 +553,11 @@ impl<const W: usize> Steering<W> {
         // 3. classify
         let mut floor_cols = 0usize;
         for x in 0..width {
-            let c = match usable(x) {
+            let fr = floor_rows[x as usize];
+            let mut c = match usable(x) {
                 None => Class::Missing,
                 Some(r) => {
-                    let d = r - floor_rows[x as usize];
+                    let d = r - fr;
                     if libm::fabsf(d) <= tol {
                         Class::Floor
                     } else if (d < 0.0) == p.nearer_is_up {
@@ -566,6 +567,17 @@ impl<const W: usize> Steering<W> {
                     }
                 }
             };
+            // Something brighter (a red tape, a reflection) may hide the
+            // line: the runner-up on the floor, at least half as bright,
+            // is the line.
+            if c != Class::Floor {
+                if let Some(alt) = profile.second(x) {
+                    let main_peak = profile.at(x).map_or(0, |m| m.peak) as u32;
+                    if libm::fabsf(alt.row - fr) <= tol && 2 * alt.peak as u32 >= main_peak {
+                        c = Class::Floor;
+                    }
+                }
+            }
             if c == Class::Floor {
                 floor_cols += 1;
             }
@@ -661,6 +673,10 @@ impl<const W: usize> Steering<W> {
         }
     }
 }
+
+/// The first refinement of a calibrated floor takes points this many
+/// tolerances away.
+const REFINE_WIDE: f32 = 2.0;
 
 /// With a prior, the support (fraction of the width) a candidate floor line
 /// needs to count.
@@ -786,15 +802,27 @@ fn fit_floor(
             };
         }
         let (_, main) = top?;
+        // Support of `c` among the columns `main` does not explain: the
+        // floor beside a wide obstacle, not a piece of a tilted floor line.
+        let own = |c: &FloorLine| {
+            (0..width)
+                .filter(|&x| {
+                    rel(x).is_some_and(|r| {
+                        libm::fabsf(r - c.row(x as f32)) <= tol
+                            && libm::fabsf(r - main.row(x as f32)) > tol
+                    })
+                })
+                .count()
+        };
         let mut pick = main;
         for &(n, c) in cands.iter() {
-            if n >= good && farther(&c, &main) && dev(&c) < dev(&pick) {
+            if n >= good && farther(&c, &main) && dev(&c) < dev(&pick) && own(&c) >= good {
                 pick = c;
             }
         }
         // First on a wider band (the candidate's slope is only as good as
         // its two points), then on the tolerance.
-        let mut line = refine_straight(pick, width, 2.0 * tol, &rel);
+        let mut line = refine_straight(pick, width, REFINE_WIDE * tol, &rel);
         for _ in 0..2 {
             line = refine_straight(line, width, tol, &rel);
         }

@@ -2,12 +2,15 @@
 //!
 //! Built in the same pass as the labelling, from the same runs. In each
 //! column the laser pixels form vertical *segments* (consecutive laser rows).
-//! The profile keeps, per column, the segment with the largest total excess
-//! score (score − threshold), and reports its score-weighted centroid row
-//! (sub-pixel) and that total as the strength. Using the strongest segment
-//! rather than every laser pixel of the column keeps an isolated noise pixel
-//! or a faint reflection rows away from moving the line: the centroid of all
-//! pixels would land between them, on no surface at all.
+//! The profile keeps, per column, the segment with the highest score (on a
+//! tie, the largest total excess score, score − threshold), and reports its
+//! score-weighted centroid row (sub-pixel) and that total as the strength.
+//! The laser is the brightest red thing in its column; a red tape on the
+//! floor or the face of a red box may cover more rows, and so add up to
+//! more, but it is not as bright. Using one segment rather than every
+//! laser pixel of the column keeps an isolated noise pixel or a faint
+//! reflection rows away from moving the line: the centroid of all pixels
+//! would land between them, on no surface at all.
 //!
 //! A segment may skip up to `gap` rows without laser (see
 //! [`Config::line_gap`](crate::Config::line_gap)): a laser bright enough to
@@ -17,7 +20,11 @@
 //! side or the other from column to column; bridging the hole puts it on
 //! the centre, where the centroid of the two edges is.
 //!
-//! Memory: 32 bytes per column (the open segment and the best one). The
+//! The runner-up segment is kept too ([`LineProfile::second`]): the
+//! steering may find the line there, on the floor, under something
+//! brighter.
+//!
+//! Memory: 64 bytes per column (the open segment and the best one). The
 //! row-weighted sums are 64-bit: Σ score·row of a column reaches 2³² once a
 //! stripe is about 5800 rows tall (found by fuzzing).
 
@@ -34,6 +41,33 @@ pub struct LinePoint {
     /// Rows the segment spans, first to last laser row (bridged rows
     /// included).
     pub thickness: u16,
+    /// Highest score in the segment.
+    pub peak: u8,
+}
+
+/// A finished segment: Σw, Σw·(y − top), rows spanned, highest score.
+#[derive(Clone, Copy, Default)]
+struct Seg {
+    w: u32,
+    wy: u64,
+    rows: u16,
+    peak: u8,
+}
+
+impl Seg {
+    const NONE: Seg = Seg {
+        w: 0,
+        wy: 0,
+        rows: 0,
+        peak: 0,
+    };
+
+    /// The brightest segment is the laser; at the same peak, the stronger.
+    #[inline]
+    fn beats(&self, o: &Seg) -> bool {
+        self.rows > 0
+            && (o.rows == 0 || self.peak > o.peak || (self.peak == o.peak && self.w > o.w))
+    }
 }
 
 #[derive(Clone, Copy, Default)]
@@ -45,10 +79,11 @@ struct Column {
     /// First row of the open segment (+1, like `last`).
     first: u16,
     rows: u16,
-    /// Best finished segment so far.
-    best_w: u32,
-    best_wy: u64,
-    best_rows: u16,
+    /// Highest score of the open segment.
+    peak: u8,
+    /// Best and second-best finished segments so far.
+    best: Seg,
+    second: Seg,
     segments: u16,
 }
 
@@ -59,23 +94,33 @@ impl Column {
         last: 0,
         first: 0,
         rows: 0,
-        best_w: 0,
-        best_wy: 0,
-        best_rows: 0,
+        peak: 0,
+        best: Seg::NONE,
+        second: Seg::NONE,
         segments: 0,
     };
 
     #[inline]
     fn close(&mut self) {
-        if self.sum_w > self.best_w {
-            self.best_w = self.sum_w;
-            self.best_wy = self.sum_wy;
-            self.best_rows = self.last.wrapping_sub(self.first).wrapping_add(1);
+        if self.rows > 0 {
+            let seg = Seg {
+                w: self.sum_w,
+                wy: self.sum_wy,
+                rows: self.last.wrapping_sub(self.first).wrapping_add(1),
+                peak: self.peak,
+            };
+            if seg.beats(&self.best) {
+                self.second = self.best;
+                self.best = seg;
+            } else if seg.beats(&self.second) {
+                self.second = seg;
+            }
         }
         self.sum_w = 0;
         self.sum_wy = 0;
         self.rows = 0;
         self.last = 0;
+        self.peak = 0;
     }
 }
 
@@ -140,6 +185,7 @@ impl<const W: usize> LineProfile<W> {
                 c.sum_wy += wgt as u64 * dy as u64;
                 c.rows += 1;
                 c.last = stamp;
+                c.peak = c.peak.max(v);
             }
         }
     }
@@ -163,18 +209,30 @@ impl<const W: usize> LineProfile<W> {
     /// width). Meaningful after [`finish`](Self::finish).
     pub fn at(&self, x: u16) -> Option<LinePoint> {
         let c = self.cols.get(x as usize).filter(|_| x < self.width)?;
-        if c.best_rows == 0 {
+        self.point(&c.best)
+    }
+
+    /// The runner-up segment of column `x` (the second brightest), if any:
+    /// where something brighter hides the line, the line may be this.
+    pub fn second(&self, x: u16) -> Option<LinePoint> {
+        let c = self.cols.get(x as usize).filter(|_| x < self.width)?;
+        self.point(&c.second)
+    }
+
+    fn point(&self, s: &Seg) -> Option<LinePoint> {
+        if s.rows == 0 {
             return None;
         }
-        let rel = if c.best_w == 0 {
+        let rel = if s.w == 0 {
             0.0
         } else {
-            c.best_wy as f32 / c.best_w as f32
+            s.wy as f32 / s.w as f32
         };
         Some(LinePoint {
             row: self.top as f32 + rel,
-            strength: c.best_w,
-            thickness: c.best_rows,
+            strength: s.w,
+            thickness: s.rows,
+            peak: s.peak,
         })
     }
 

@@ -235,31 +235,41 @@ fn cell(a: u32, b: u32, rate: f64) -> String {
     }
 }
 
-/// The table as text: one line per row, ours and the thesis side by side.
+/// Which tally of a row a table group shows.
+type Pick = fn(&Row) -> &Tally;
+
+/// The table as text: one line per row; ours calibrated (when the rows
+/// have it), ours from each frame alone, and the thesis side by side.
 pub fn format_table(rows: &[Row]) -> String {
+    let calibrated = rows
+        .iter()
+        .any(|r| r.ours_calibrated.blocked + r.ours_calibrated.free > 0);
+    let mut groups: Vec<(&str, Pick)> = Vec::new();
+    if calibrated {
+        groups.push(("ours, calibrated on a clear floor", |r| &r.ours_calibrated));
+    }
+    groups.push(("ours, each frame alone", |r| &r.ours));
+    groups.push(("thesis (red > 80, area, 30% rule)", |r| &r.thesis));
     let mut s = String::new();
-    s.push_str(&format!(
-        "{:<15} {:>6} | {:^44} | {:^44}\n",
-        "",
-        "",
-        "ours (redness, auto threshold, Steering)",
-        "thesis (red > 80, area filter, 30% rule)"
-    ));
-    s.push_str(&format!(
-        "{:<15} {:>6} | {:^14} {:^14} {:^14} | {:^14} {:^14} {:^14}\n",
-        "scenes",
-        "n",
-        "false fwd",
-        "false turn",
-        "direction",
-        "false fwd",
-        "false turn",
-        "direction"
-    ));
+    s.push_str(&format!("{:<15} {:>6}", "", ""));
+    for (name, _) in &groups {
+        s.push_str(&format!(" | {name:^44}"));
+    }
+    s.push('\n');
+    s.push_str(&format!("{:<15} {:>6}", "scenes", "n"));
+    for _ in &groups {
+        s.push_str(&format!(
+            " | {:^14} {:^14} {:^14}",
+            "false fwd", "false turn", "direction"
+        ));
+    }
+    s.push('\n');
     for r in rows {
-        let t = |t: &Tally| {
-            format!(
-                "{} {} {}",
+        s.push_str(&format!("{:<15} {:>6}", r.name, r.scenes));
+        for (_, get) in &groups {
+            let t = get(r);
+            s.push_str(&format!(
+                " | {} {} {}",
                 cell(t.false_forward, t.blocked, t.false_forward_rate()),
                 cell(t.false_turn, t.free, t.false_turn_rate()),
                 cell(
@@ -267,15 +277,9 @@ pub fn format_table(rows: &[Row]) -> String {
                     t.direction_scenes,
                     t.direction_accuracy()
                 ),
-            )
-        };
-        s.push_str(&format!(
-            "{:<15} {:>6} | {} | {}\n",
-            r.name,
-            r.scenes,
-            t(&r.ours),
-            t(&r.thesis)
-        ));
+            ));
+        }
+        s.push('\n');
     }
     s
 }
