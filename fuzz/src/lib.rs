@@ -105,9 +105,7 @@ pub fn score_row(
                     Channel::Red => r,
                     // Above the knee at 192 a clipped (white) pixel scores
                     // 2·(R − 192) at least.
-                    Channel::Redness => {
-                        r.saturating_sub(g.max(b)).max(clamp(2 * (r as i32 - 192)))
-                    }
+                    Channel::Redness => r.saturating_sub(g.max(b)).max(clamp(2 * (r as i32 - 192))),
                     Channel::Luma => ((77 * r as u32 + 150 * g as u32 + 29 * b as u32) >> 8) as u8,
                     _ => return None,
                 }
@@ -204,9 +202,10 @@ pub fn runs_in(row: &[bool]) -> usize {
 }
 
 /// The line profile of one column as DESIGN.md §3 and the `line` module
-/// describe it: the vertical segment of laser pixels with the largest total
-/// excess score (the first one on ties), its weighted centroid row, total
-/// and thickness; plus the number of segments.
+/// describe it: the vertical segment of laser pixels (bridging up to `gap`
+/// rows) with the highest score, then the largest total excess score (the
+/// first one on ties), its weighted centroid row, total and thickness;
+/// plus the number of segments.
 pub fn reference_column(
     scores: &[u8],
     threshold: u8,
@@ -215,9 +214,10 @@ pub fn reference_column(
 ) -> (Option<(f32, u64, u16)>, u16) {
     // u64: the sums of a tall stripe do not fit 32 bits. A segment goes on
     // across at most `gap` rows without laser; its thickness is the span
-    // from its first to its last laser row.
-    let (mut best_w, mut best_wy, mut best_rows) = (0u64, 0u64, 0u16);
-    let (mut w, mut wy, mut segments) = (0u64, 0u64, 0u16);
+    // from its first to its last laser row. The kept segment is the one
+    // with the highest score, then the largest total (the first on ties).
+    let mut segs: Vec<(u8, u64, u64, u16)> = Vec::new(); // peak, Σw, Σw·dy, rows
+    let (mut w, mut wy, mut peak) = (0u64, 0u64, 0u8);
     let mut open: Option<(usize, usize)> = None; // (first, last) laser row
     for (dy, &s) in scores.iter().enumerate() {
         if s <= threshold {
@@ -225,30 +225,31 @@ pub fn reference_column(
         }
         if let Some((first, last)) = open {
             if dy - last > gap as usize + 1 {
-                if w > best_w {
-                    (best_w, best_wy, best_rows) = (w, wy, (last - first + 1) as u16);
-                }
-                (w, wy) = (0, 0);
+                segs.push((peak, w, wy, (last - first + 1) as u16));
+                (w, wy, peak) = (0, 0, 0);
                 open = None;
             }
-        }
-        if open.is_none() {
-            segments = segments.saturating_add(1);
         }
         let first = open.map_or(dy, |(f, _)| f);
         open = Some((first, dy));
         let e = (s - threshold) as u64;
         w += e;
         wy += e * dy as u64;
+        peak = peak.max(s);
     }
     if let Some((first, last)) = open {
-        if w > best_w {
-            (best_w, best_wy, best_rows) = (w, wy, (last - first + 1) as u16);
+        segs.push((peak, w, wy, (last - first + 1) as u16));
+    }
+    let segments = segs.len().min(u16::MAX as usize) as u16;
+    let mut best: Option<(u8, u64, u64, u16)> = None;
+    for s in segs {
+        if best.is_none_or(|b| s.0 > b.0 || (s.0 == b.0 && s.1 > b.1)) {
+            best = Some(s);
         }
     }
-    if best_rows == 0 {
+    let Some((_, best_w, best_wy, best_rows)) = best else {
         return (None, segments);
-    }
+    };
     let rel = if best_w == 0 {
         0.0
     } else {
