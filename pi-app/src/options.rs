@@ -53,6 +53,17 @@ pub struct DetectArgs {
     /// laser is mounted above the camera, `down` when below.
     #[arg(long, default_value = "up", value_parser = ["up", "down"])]
     pub nearer: String,
+    /// The calibrated floor: the JSON `laserline calibrate stripe` prints
+    /// for clear-floor frames of this camera. With it the floor of each
+    /// frame is that line moved by a small straight correction, which tells
+    /// a box wider than the view from the floor; without it the floor is
+    /// found in each frame alone.
+    #[arg(long)]
+    pub floor: Option<std::path::PathBuf>,
+    /// How far a frame's floor may be from the calibrated one (pitch in the
+    /// middle, roll at the ends), as a fraction of the height.
+    #[arg(long, default_value_t = 0.04)]
+    pub floor_band: f32,
     /// Include the blob list in each JSON line.
     #[arg(long)]
     pub blobs: bool,

@@ -97,6 +97,7 @@ pub struct Pipeline {
     band: Option<((u32, u32), Span)>,
     laser_off: Option<LaserOff>,
     ranger: Option<Ranger>,
+    floor: Option<laserline::floor::Floor>,
 }
 
 impl Pipeline {
@@ -115,6 +116,11 @@ impl Pipeline {
                 at_stride: None,
             });
         let ranger = args.range.load()?;
+        let floor = args
+            .floor
+            .as_deref()
+            .map(laserline::floor::Floor::load)
+            .transpose()?;
         let steering = Box::new(AppSteering::new(args.steering()));
         Ok(Pipeline {
             args,
@@ -124,6 +130,7 @@ impl Pipeline {
             band: None,
             laser_off,
             ranger,
+            floor,
         })
     }
 
@@ -186,6 +193,16 @@ impl Pipeline {
             if let Some((w, h)) = self.size {
                 if (w, h) != (width, height) {
                     bail!("frame is {width}x{height}, the frames before it are {w}x{h}");
+                }
+            }
+            if self.size.is_none() {
+                if let Some(f) = &self.floor {
+                    f.check_size(width, height)?;
+                    let rows = &f.file.floor_rows;
+                    let band = self.args.floor_band * height as f32;
+                    self.steering
+                        .set_prior(cfg.width, |x| rows.get(x as usize).copied().flatten(), band)
+                        .map_err(|e| anyhow!("--floor {}: {e}", f.path.display()))?;
                 }
             }
             self.size = Some((width, height));

@@ -136,3 +136,31 @@ fn thesis_baseline_loses_the_line_on_the_lit_floor() {
     eprintln!("thesis: {false_turns} of 30 clear frames turned");
     assert!(false_turns > 15);
 }
+
+/// As a robot builder deploys it: `calibrate stripe` on the first half of
+/// the clear frames (img0057..img0071), then every frame replayed with the
+/// stripe it found and `--floor`. The other clear frames (img0072..) and
+/// every blocked one were not seen by the calibration.
+#[test]
+fn real_drive_calibrated_on_half_the_clear_frames() {
+    let dir = shared().join("data/real/floor-blocks");
+    let frames: Vec<PathBuf> = (57..=71)
+        .map(|n| dir.join(format!("img{n:04}.jpg")))
+        .collect();
+    let out = Command::new(env!("CARGO_BIN_EXE_laserline"))
+        .args(["calibrate", "stripe"])
+        .args(&frames)
+        .output()
+        .expect("run laserline");
+    assert!(
+        out.status.success(),
+        "calibrate stripe failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let tmp = tempfile::tempdir().unwrap();
+    let floor = tmp.path().join("floor.json");
+    std::fs::write(&floor, &out.stdout).unwrap();
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let stripe = j["stripe_fractions"].as_str().unwrap().to_string();
+    check(&["--stripe", &stripe, "--floor", floor.to_str().unwrap()]);
+}
