@@ -1,0 +1,46 @@
+//! The README's first command on the shipped sample frames (`samples/`,
+//! rendered by the simulator with `truth.json`): every frame gets the
+//! decision its ground truth expects, except the dark pipe, which the
+//! flat-floor calibration in `samples/floor.json` does not fit: there the
+//! product must at least not drive on (`stop`), and that miss is in the
+//! README.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+#[test]
+fn the_readme_command_on_the_samples() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    let samples = root.join("samples");
+    let out = Command::new(env!("CARGO_BIN_EXE_laserline"))
+        .args(["replay", "--nearer", "down", "--stripe", "0.74:0.86", "--floor"])
+        .arg(samples.join("floor.json"))
+        .arg(&samples)
+        .output()
+        .expect("run laserline");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let truth: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(samples.join("truth.json")).unwrap())
+            .unwrap();
+    let frames = truth["frames"].as_array().unwrap();
+    let lines: Vec<serde_json::Value> = String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), frames.len(), "one line per sample frame");
+    for (l, t) in lines.iter().zip(frames) {
+        let file = t["file"].as_str().unwrap();
+        assert_eq!(l["frame"], file);
+        let got = l["decision"].as_str().unwrap();
+        if file == "07-dark-pipe.png" {
+            assert_eq!(got, "stop", "{file}");
+        } else {
+            assert_eq!(got, t["expected"].as_str().unwrap(), "{file}: {l}");
+        }
+    }
+}
