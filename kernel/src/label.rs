@@ -58,45 +58,6 @@ pub struct Blob {
 }
 
 impl Blob {
-    fn of_run(y: u16, run: Run) -> Blob {
-        let mut b = Blob {
-            area: 0,
-            left: run.start,
-            right: run.end - 1,
-            top: y,
-            bottom: y,
-            sum_x: 0,
-            sum_y: 0,
-        };
-        b.add_run_stats(y, run);
-        b
-    }
-
-    fn add_run(&mut self, y: u16, run: Run) {
-        self.left = self.left.min(run.start);
-        self.right = self.right.max(run.end - 1);
-        self.bottom = self.bottom.max(y);
-        self.add_run_stats(y, run);
-    }
-
-    fn add_run_stats(&mut self, y: u16, run: Run) {
-        let n = run.len() as u64;
-        // Σ x over [s, e) = (s + e - 1) · n / 2, computed without halving odd.
-        self.sum_x += (run.start as u64 + run.end as u64 - 1) * n / 2;
-        self.sum_y += y as u64 * n;
-        self.area += n as u32;
-    }
-
-    fn merge(&mut self, o: &Blob) {
-        self.area += o.area;
-        self.left = self.left.min(o.left);
-        self.right = self.right.max(o.right);
-        self.top = self.top.min(o.top);
-        self.bottom = self.bottom.max(o.bottom);
-        self.sum_x += o.sum_x;
-        self.sum_y += o.sum_y;
-    }
-
     /// Bounding-box width.
     pub const fn width(&self) -> u16 {
         self.right - self.left + 1
@@ -170,28 +131,204 @@ impl LabelFlags {
 
 const FREE: u16 = u16::MAX;
 
+/// One labeller slot: a blob's running statistics and its union-find link,
+/// packed into 32 bytes (a [`Blob`] plus the two links would be 40).
 #[derive(Clone, Copy)]
 struct Slot {
+    area: u32,
+    left: u16,
+    right: u16,
+    top: u16,
+    bottom: u16,
     parent: u16,
     /// Row stamp (row + 1) of the last row whose runs resolved to this root.
     seen: u16,
-    blob: Blob,
+    sum_x: u64,
+    sum_y: u64,
 }
 
 impl Slot {
     const EMPTY: Slot = Slot {
+        area: 0,
+        left: 0,
+        right: 0,
+        top: 0,
+        bottom: 0,
         parent: FREE,
         seen: 0,
-        blob: Blob {
+        sum_x: 0,
+        sum_y: 0,
+    };
+
+    /// A new root holding one run.
+    #[inline]
+    fn of_run(me: u16, stamp: u16, y: u16, run: Run) -> Slot {
+        let mut s = Slot {
             area: 0,
-            left: 0,
-            right: 0,
-            top: 0,
-            bottom: 0,
+            left: run.start,
+            right: run.end - 1,
+            top: y,
+            bottom: y,
+            parent: me,
+            seen: stamp,
             sum_x: 0,
             sum_y: 0,
-        },
-    };
+        };
+        s.add_run_stats(y, run);
+        s
+    }
+
+    /// Stats per run, not per pixel: a run adds its area, Σx in closed form
+    /// and Σy = y · length.
+    #[inline]
+    fn add_run(&mut self, y: u16, run: Run) {
+        self.left = self.left.min(run.start);
+        self.right = self.right.max(run.end - 1);
+        self.bottom = self.bottom.max(y);
+        self.add_run_stats(y, run);
+    }
+
+    #[inline]
+    fn add_run_stats(&mut self, y: u16, run: Run) {
+        let n = run.len() as u64;
+        // Σ x over [s, e) = (s + e - 1) · n / 2, computed without halving odd.
+        self.sum_x += (run.start as u64 + run.end as u64 - 1) * n / 2;
+        self.sum_y += y as u64 * n;
+        self.area += n as u32;
+    }
+
+    #[inline]
+    fn merge(&mut self, o: &Slot) {
+        self.area += o.area;
+        self.left = self.left.min(o.left);
+        self.right = self.right.max(o.right);
+        self.top = self.top.min(o.top);
+        self.bottom = self.bottom.max(o.bottom);
+        self.sum_x += o.sum_x;
+        self.sum_y += o.sum_y;
+    }
+
+    fn blob(&self) -> Blob {
+        Blob {
+            area: self.area,
+            left: self.left,
+            right: self.right,
+            top: self.top,
+            bottom: self.bottom,
+            sum_x: self.sum_x,
+            sum_y: self.sum_y,
+        }
+    }
+}
+
+/// The slots and their union-find, apart from the row buffers so that a row
+/// can be merged while both are borrowed.
+struct Forest<const L: usize> {
+    slots: [Slot; L],
+    /// Recycled slots. Slots `fresh..L` have not been used this frame and are
+    /// handed out in order, so starting a frame touches no slot at all.
+    free: Vec<u16, L>,
+    fresh: u16,
+}
+
+impl<const L: usize> Forest<L> {
+    /// A free slot: a recycled one, else the next never-used one.
+    #[inline]
+    fn alloc(&mut self) -> Option<u16> {
+        if let Some(s) = self.free.pop() {
+            return Some(s);
+        }
+        if (self.fresh as usize) < L {
+            self.fresh += 1;
+            return Some(self.fresh - 1);
+        }
+        None
+    }
+
+    #[inline]
+    fn release(&mut self, s: u16) {
+        self.slots[s as usize].parent = FREE;
+        // Cannot fail: every slot is on the free list at most once.
+        let _ = self.free.push(s);
+    }
+
+    #[inline]
+    fn find(&mut self, mut s: u16) -> u16 {
+        let mut root = s;
+        while self.slots[root as usize].parent != root {
+            root = self.slots[root as usize].parent;
+        }
+        while self.slots[s as usize].parent != root {
+            let next = self.slots[s as usize].parent;
+            self.slots[s as usize].parent = root;
+            s = next;
+        }
+        root
+    }
+
+    /// Joins root `b` into root `a` (both are copies of a few words, so the
+    /// root kept is simply `a`).
+    #[inline]
+    fn union(&mut self, a: u16, b: u16) -> u16 {
+        if a == b {
+            return a;
+        }
+        let bb = self.slots[b as usize];
+        self.slots[a as usize].merge(&bb);
+        self.slots[b as usize].parent = a;
+        a
+    }
+}
+
+/// Where finished blobs go: the area filter and the output list.
+struct Sink<const B: usize> {
+    filter: AreaFilter,
+    out: Vec<Blob, B>,
+    overflow: bool,
+    total: u32,
+    dropped: u32,
+}
+
+impl<const B: usize> Sink<B> {
+    fn emit(&mut self, blob: Blob) {
+        self.total += 1;
+        if !self.filter.keeps(blob.area) {
+            return;
+        }
+        if self.out.push(blob).is_err() {
+            self.overflow = true;
+            self.dropped += 1;
+        }
+    }
+
+    fn clear(&mut self) {
+        self.out.clear();
+        self.overflow = false;
+        self.total = 0;
+        self.dropped = 0;
+    }
+}
+
+/// Frees the slots of the row above (`prev`) that the row stamped `stamp`
+/// did not continue, emitting the finished blobs.
+fn retire<const L: usize, const B: usize>(
+    prev: &[(Run, u16)],
+    forest: &mut Forest<L>,
+    sink: &mut Sink<B>,
+    stamp: u16,
+) {
+    for &(_, p) in prev {
+        let slot = &forest.slots[p as usize];
+        if slot.parent == FREE {
+            continue; // already handled via another run of the same blob
+        }
+        if slot.parent != p {
+            forest.release(p); // merged into another root this row
+        } else if slot.seen != stamp {
+            sink.emit(slot.blob());
+            forest.release(p);
+        }
+    }
 }
 
 /// Which finished blobs to keep: `min_area <= area <= max_area`.
@@ -224,18 +361,17 @@ impl AreaFilter {
 /// * `B` — finished blobs kept per frame.
 pub struct Labeler<const R: usize, const L: usize, const B: usize> {
     connectivity: Connectivity,
-    filter: AreaFilter,
     width: u16,
-    prev: Vec<(Run, u16), R>,
-    cur: Vec<(Run, u16), R>,
-    slots: [Slot; L],
-    free: Vec<u16, L>,
-    out: Vec<Blob, B>,
+    /// The runs of the row above (`rows_buf[pi]`) and of this row
+    /// (`rows_buf[pi ^ 1]`) with their labels; moving to the next row flips
+    /// `pi` instead of moving the buffers.
+    rows_buf: [Vec<(Run, u16), R>; 2],
+    pi: usize,
+    forest: Forest<L>,
+    sink: Sink<B>,
     next_row: u16,
     rows: u16,
-    flags: LabelFlags,
-    blobs_total: u32,
-    blobs_dropped: u32,
+    slots_overflow: bool,
     runs_total: u32,
 }
 
@@ -252,18 +388,24 @@ impl<const R: usize, const L: usize, const B: usize> Labeler<R, L, B> {
         }
         let mut s = Labeler {
             connectivity,
-            filter,
             width,
-            prev: Vec::new(),
-            cur: Vec::new(),
-            slots: [Slot::EMPTY; L],
-            free: Vec::new(),
-            out: Vec::new(),
+            rows_buf: [Vec::new(), Vec::new()],
+            pi: 0,
+            forest: Forest {
+                slots: [Slot::EMPTY; L],
+                free: Vec::new(),
+                fresh: 0,
+            },
+            sink: Sink {
+                filter,
+                out: Vec::new(),
+                overflow: false,
+                total: 0,
+                dropped: 0,
+            },
             next_row: 0,
             rows: 0,
-            flags: LabelFlags::default(),
-            blobs_total: 0,
-            blobs_dropped: 0,
+            slots_overflow: false,
             runs_total: 0,
         };
         s.reset();
@@ -272,26 +414,22 @@ impl<const R: usize, const L: usize, const B: usize> Labeler<R, L, B> {
 
     /// Forgets the current frame and starts a new one.
     pub fn reset(&mut self) {
-        self.prev.clear();
-        self.cur.clear();
-        self.free.clear();
-        for i in (0..L as u16).rev() {
-            self.slots[i as usize].parent = FREE;
-            // Cannot fail: the list holds L entries.
-            let _ = self.free.push(i);
-        }
-        self.out.clear();
+        self.rows_buf[0].clear();
+        self.rows_buf[1].clear();
+        // O(1): no slot is reachable from an empty row buffer, and slots are
+        // initialised when handed out.
+        self.forest.free.clear();
+        self.forest.fresh = 0;
+        self.sink.clear();
         self.next_row = 0;
         self.rows = 0;
-        self.flags = LabelFlags::default();
-        self.blobs_total = 0;
-        self.blobs_dropped = 0;
+        self.slots_overflow = false;
         self.runs_total = 0;
     }
 
     /// Changes the area filter (takes effect for blobs finished from now on).
     pub fn set_filter(&mut self, filter: AreaFilter) {
-        self.filter = filter;
+        self.sink.filter = filter;
     }
 
     /// Checks a run list: non-empty runs, sorted, separated by at least one
@@ -319,8 +457,9 @@ impl<const R: usize, const L: usize, const B: usize> Labeler<R, L, B> {
         self.check_runs(runs)?;
         if self.rows > 0 && y > self.next_row {
             // A gap: nothing of the row above can touch this row.
-            self.retire_prev(y);
-            self.prev.clear();
+            let prev = &mut self.rows_buf[self.pi];
+            retire(prev, &mut self.forest, &mut self.sink, y);
+            prev.clear();
         }
         self.push_checked(y, runs);
         Ok(())
@@ -328,123 +467,75 @@ impl<const R: usize, const L: usize, const B: usize> Labeler<R, L, B> {
 
     /// [`push_row`](Self::push_row) without the checks; the caller has
     /// produced `runs` with [`crate::runs::extract`] and rows in order.
+    ///
+    /// One two-pointer sweep over this row's runs and the row above's: `j`
+    /// never moves back, so a row costs O(runs here + runs above) plus the
+    /// union-find work.
     pub(crate) fn push_checked(&mut self, y: u16, runs: &[Run]) {
         debug_assert!(self.check_runs(runs).is_ok());
         let stamp = y.wrapping_add(1);
         let reach = match self.connectivity {
-            Connectivity::Four => 0u16,
-            Connectivity::Eight => 1u16,
+            Connectivity::Four => 0u32,
+            Connectivity::Eight => 1u32,
         };
-        self.cur.clear();
+        let [b0, b1] = &mut self.rows_buf;
+        let (prev, cur) = if self.pi == 0 { (b0, b1) } else { (b1, b0) };
+        let prev: &[(Run, u16)] = prev;
+        let forest = &mut self.forest;
+        cur.clear();
         let mut j = 0usize;
+        self.runs_total += runs.len() as u32;
         for &run in runs {
-            self.runs_total += 1;
             // Skip runs of the row above that end before this run can touch.
-            while j < self.prev.len() && self.prev[j].0.end + reach <= run.start {
+            while j < prev.len() && prev[j].0.end as u32 + reach <= run.start as u32 {
                 j += 1;
             }
             let mut label = FREE;
-            let mut i = j;
-            while i < self.prev.len() && self.prev[i].0.start < run.end + reach {
-                let r = self.find(self.prev[i].1);
+            let mut last = FREE;
+            for &(p, l) in &prev[j..] {
+                if p.start as u32 >= run.end as u32 + reach {
+                    break;
+                }
+                // Runs of one blob in the row above share a label; its root
+                // has already been joined.
+                if l == last {
+                    continue;
+                }
+                last = l;
+                let r = forest.find(l);
                 label = if label == FREE {
                     r
                 } else {
-                    self.union(label, r)
+                    forest.union(label, r)
                 };
-                i += 1;
             }
             if label == FREE {
-                match self.free.pop() {
+                match forest.alloc() {
                     Some(s) => {
-                        self.slots[s as usize] = Slot {
-                            parent: s,
-                            seen: stamp,
-                            blob: Blob::of_run(y, run),
-                        };
+                        forest.slots[s as usize] = Slot::of_run(s, stamp, y, run);
                         label = s;
                     }
                     None => {
-                        self.flags.slots_overflow = true;
+                        self.slots_overflow = true;
                         continue;
                     }
                 }
             } else {
-                let slot = &mut self.slots[label as usize];
-                slot.blob.add_run(y, run);
+                forest.slots[label as usize].add_run(y, run);
             }
             // Cannot fail: `cur` holds as many runs as `runs` may.
-            let _ = self.cur.push((run, label));
+            let _ = cur.push((run, label));
         }
         // Resolve the labels of this row to their final roots.
-        for k in 0..self.cur.len() {
-            let r = self.find(self.cur[k].1);
-            self.cur[k].1 = r;
-            self.slots[r as usize].seen = stamp;
+        for e in cur.iter_mut() {
+            let r = forest.find(e.1);
+            e.1 = r;
+            forest.slots[r as usize].seen = stamp;
         }
-        self.retire_prev(stamp);
-        core::mem::swap(&mut self.prev, &mut self.cur);
+        retire(prev, forest, &mut self.sink, stamp);
+        self.pi ^= 1;
         self.next_row = y.saturating_add(1);
         self.rows = self.rows.saturating_add(1);
-    }
-
-    /// Frees the slots of the row above that this row did not continue.
-    fn retire_prev(&mut self, stamp: u16) {
-        for k in 0..self.prev.len() {
-            let p = self.prev[k].1;
-            let slot = self.slots[p as usize];
-            if slot.parent == FREE {
-                continue; // already handled via another run of the same blob
-            }
-            if slot.parent != p {
-                self.release(p); // merged into another root this row
-            } else if slot.seen != stamp {
-                self.emit(slot.blob);
-                self.release(p);
-            }
-        }
-    }
-
-    fn release(&mut self, s: u16) {
-        self.slots[s as usize].parent = FREE;
-        // Cannot fail: every slot is on the free list at most once.
-        let _ = self.free.push(s);
-    }
-
-    fn emit(&mut self, blob: Blob) {
-        self.blobs_total += 1;
-        if !self.filter.keeps(blob.area) {
-            return;
-        }
-        if self.out.push(blob).is_err() {
-            self.flags.blobs_overflow = true;
-            self.blobs_dropped += 1;
-        }
-    }
-
-    fn find(&mut self, mut s: u16) -> u16 {
-        let mut root = s;
-        while self.slots[root as usize].parent != root {
-            root = self.slots[root as usize].parent;
-        }
-        while self.slots[s as usize].parent != root {
-            let next = self.slots[s as usize].parent;
-            self.slots[s as usize].parent = root;
-            s = next;
-        }
-        root
-    }
-
-    fn union(&mut self, a: u16, b: u16) -> u16 {
-        if a == b {
-            return a;
-        }
-        // Keep the larger blob's slot as root so fewer stats move... both are
-        // copies of a few words, so simply keep `a`.
-        let bb = self.slots[b as usize].blob;
-        self.slots[a as usize].blob.merge(&bb);
-        self.slots[b as usize].parent = a;
-        a
     }
 
     /// Ends the frame: every blob still open is finished. Returns the blobs
@@ -452,29 +543,33 @@ impl<const R: usize, const L: usize, const B: usize> Labeler<R, L, B> {
     pub fn finish(&mut self) -> &[Blob] {
         // A stamp no row can have: the next row's.
         let stamp = self.next_row.wrapping_add(1);
-        self.retire_prev(stamp);
-        self.prev.clear();
-        &self.out
+        let prev = &mut self.rows_buf[self.pi];
+        retire(prev, &mut self.forest, &mut self.sink, stamp);
+        prev.clear();
+        &self.sink.out
     }
 
     /// The blobs finished so far.
     pub fn blobs(&self) -> &[Blob] {
-        &self.out
+        &self.sink.out
     }
 
     /// Capacity events of this frame.
     pub fn flags(&self) -> LabelFlags {
-        self.flags
+        LabelFlags {
+            slots_overflow: self.slots_overflow,
+            blobs_overflow: self.sink.overflow,
+        }
     }
 
     /// Blobs finished this frame, before the area filter.
     pub fn blobs_total(&self) -> u32 {
-        self.blobs_total
+        self.sink.total
     }
 
     /// Blobs that passed the filter but did not fit the output.
     pub fn blobs_dropped(&self) -> u32 {
-        self.blobs_dropped
+        self.sink.dropped
     }
 
     /// Runs seen this frame.
@@ -484,7 +579,7 @@ impl<const R: usize, const L: usize, const B: usize> Labeler<R, L, B> {
 
     /// Slots in use now.
     pub fn live(&self) -> usize {
-        L - self.free.len()
+        self.forest.fresh as usize - self.forest.free.len()
     }
 }
 
@@ -494,6 +589,102 @@ mod tests {
     use super::*;
     use crate::runs::extract;
     use std::vec::Vec as StdVec;
+
+    /// Flood fill over a mask: (area, left, right, top, bottom, Σx, Σy) per
+    /// component, sorted. Shares no code with the labeller.
+    fn flood(mask: &[bool], w: usize, h: usize, eight: bool) -> StdVec<[u64; 7]> {
+        let mut seen = std::vec![false; mask.len()];
+        let mut out = StdVec::new();
+        for start in 0..mask.len() {
+            if !mask[start] || seen[start] {
+                continue;
+            }
+            seen[start] = true;
+            let mut stack = std::vec![start];
+            let mut b = [0, u64::MAX, 0, u64::MAX, 0, 0, 0];
+            while let Some(i) = stack.pop() {
+                let (x, y) = ((i % w) as i64, (i / w) as i64);
+                b[0] += 1;
+                b[1] = b[1].min(x as u64);
+                b[2] = b[2].max(x as u64);
+                b[3] = b[3].min(y as u64);
+                b[4] = b[4].max(y as u64);
+                b[5] += x as u64;
+                b[6] += y as u64;
+                for (dx, dy) in [
+                    (-1, -1),
+                    (0, -1),
+                    (1, -1),
+                    (-1, 0),
+                    (1, 0),
+                    (-1, 1),
+                    (0, 1),
+                    (1, 1),
+                ] {
+                    if !eight && dx != 0 && dy != 0 {
+                        continue;
+                    }
+                    let (nx, ny) = (x + dx, y + dy);
+                    if nx < 0 || ny < 0 || nx >= w as i64 || ny >= h as i64 {
+                        continue;
+                    }
+                    let j = ny as usize * w + nx as usize;
+                    if mask[j] && !seen[j] {
+                        seen[j] = true;
+                        stack.push(j);
+                    }
+                }
+            }
+            out.push(b);
+        }
+        out.sort();
+        out
+    }
+
+    use proptest::prelude::*;
+
+    proptest! {
+        /// Random masks from sparse to dense, both connectivities, labelled
+        /// twice by one labeller (so a reused labeller starts clean), against
+        /// the flood fill. Capacities are the documented worst case.
+        #[test]
+        fn matches_flood_fill(
+            w in 1usize..24,
+            h in 1usize..16,
+            density in 0u32..100,
+            seed in any::<u64>(),
+            eight in any::<bool>(),
+        ) {
+            let mut x = seed | 1;
+            let mask: StdVec<bool> = (0..w * h)
+                .map(|_| {
+                    x ^= x << 13;
+                    x ^= x >> 7;
+                    x ^= x << 17;
+                    (x % 100) < density as u64
+                })
+                .collect();
+            let conn = if eight { Connectivity::Eight } else { Connectivity::Four };
+            let mut l: Labeler<12, 24, 400> = Labeler::new(w as u16, conn, AreaFilter::ALL);
+            for _ in 0..2 {
+                l.reset();
+                for y in 0..h {
+                    let scores: StdVec<u8> = mask[y * w..(y + 1) * w].iter().map(|&m| m as u8).collect();
+                    let mut runs: Vec<Run, 12> = Vec::new();
+                    extract(&scores, 0, &mut runs).unwrap();
+                    l.push_row(y as u16, &runs).unwrap();
+                }
+                let mut got: StdVec<[u64; 7]> = l
+                    .finish()
+                    .iter()
+                    .map(|b| [b.area as u64, b.left as u64, b.right as u64, b.top as u64, b.bottom as u64, b.sum_x, b.sum_y])
+                    .collect();
+                got.sort();
+                prop_assert!(!l.flags().any());
+                prop_assert_eq!(&got, &flood(&mask, w, h, eight));
+            }
+        }
+    }
 
     /// Labels an image given as rows of `#`/`.` and returns sorted
     /// (area, left, top, width, height) tuples.

@@ -162,29 +162,59 @@ fn rgb_score(channel: Channel, r: u8, g: u8, b: u8) -> u8 {
     }
 }
 
-fn score_rgb<const N: usize>(
+/// Scores packed RGB-like pixels of `N` bytes with red, green and blue at
+/// byte offsets `RI`, `GI`, `BI` (constants, so every index is known at
+/// compile time). Monomorphised per channel so no loop holds a match.
+fn score_rgb<const N: usize, const RI: usize, const GI: usize, const BI: usize>(
     src: &[u8],
     out: &mut [u8],
     channel: Channel,
-    [ri, gi, bi]: [usize; 3],
 ) {
-    // Monomorphised per channel so the inner loop has no match.
-    fn go<const N: usize>(
-        src: &[u8],
-        out: &mut [u8],
-        idx: [usize; 3],
-        f: impl Fn(u8, u8, u8) -> u8,
-    ) {
-        for (o, px) in out.iter_mut().zip(src.chunks_exact(N)) {
-            *o = f(px[idx[0]], px[idx[1]], px[idx[2]]);
+    match channel {
+        Channel::Red => blocks::<N, RI, GI, BI>(src, out, |r, _, _| r),
+        Channel::Redness => blocks::<N, RI, GI, BI>(src, out, redness),
+        Channel::Luma => blocks::<N, RI, GI, BI>(src, out, luma),
+        Channel::Cr => blocks::<N, RI, GI, BI>(src, out, |r, g, b| rgb_score(Channel::Cr, r, g, b)),
+    }
+}
+
+/// Pixels scored per block by the fast path.
+const BLOCK: usize = 16;
+
+/// The fast path: whole blocks of [`BLOCK`] pixels as fixed-size arrays with
+/// constant offsets, which the compiler turns into vector code (on aarch64
+/// `ld3`/`ld4` de-interleaving loads, lane-wise `umax` and `uqsub`), then the
+/// tail by [`score_rgb_scalar`].
+#[inline(always)]
+fn blocks<const N: usize, const RI: usize, const GI: usize, const BI: usize>(
+    src: &[u8],
+    out: &mut [u8],
+    f: impl Fn(u8, u8, u8) -> u8 + Copy,
+) {
+    let mut o_blocks = out.chunks_exact_mut(BLOCK);
+    let mut s_blocks = src.chunks_exact(BLOCK * N);
+    for (o, s) in (&mut o_blocks).zip(&mut s_blocks) {
+        // Always a whole block (chunks_exact); the `else` is never taken.
+        let Ok(o) = <&mut [u8; BLOCK]>::try_from(o) else {
+            continue;
+        };
+        for (k, o) in o.iter_mut().enumerate() {
+            *o = f(s[N * k + RI], s[N * k + GI], s[N * k + BI]);
         }
     }
-    let idx = [ri, gi, bi];
-    match channel {
-        Channel::Red => go::<N>(src, out, idx, |r, _, _| r),
-        Channel::Redness => go::<N>(src, out, idx, redness),
-        Channel::Luma => go::<N>(src, out, idx, luma),
-        Channel::Cr => go::<N>(src, out, idx, |r, g, b| rgb_score(Channel::Cr, r, g, b)),
+    score_rgb_scalar::<N, RI, GI, BI>(s_blocks.remainder(), o_blocks.into_remainder(), f);
+}
+
+/// The reference: one pixel at a time. The fast path must match it exactly
+/// (property test below).
+#[inline(always)]
+fn score_rgb_scalar<const N: usize, const RI: usize, const GI: usize, const BI: usize>(
+    src: &[u8],
+    out: &mut [u8],
+    f: impl Fn(u8, u8, u8) -> u8,
+) {
+    for (o, px) in out.iter_mut().zip(src.chunks_exact(N)) {
+        *o = f(px[RI], px[GI], px[BI]);
     }
 }
 
@@ -240,10 +270,10 @@ pub fn score_row(
     let src = &src[..needed];
     match format {
         PixelFormat::Gray8 => out.copy_from_slice(src),
-        PixelFormat::Rgb24 => score_rgb::<3>(src, out, channel, [0, 1, 2]),
-        PixelFormat::Bgr24 => score_rgb::<3>(src, out, channel, [2, 1, 0]),
-        PixelFormat::Rgba32 => score_rgb::<4>(src, out, channel, [0, 1, 2]),
-        PixelFormat::Bgra32 => score_rgb::<4>(src, out, channel, [2, 1, 0]),
+        PixelFormat::Rgb24 => score_rgb::<3, 0, 1, 2>(src, out, channel),
+        PixelFormat::Bgr24 => score_rgb::<3, 2, 1, 0>(src, out, channel),
+        PixelFormat::Rgba32 => score_rgb::<4, 0, 1, 2>(src, out, channel),
+        PixelFormat::Bgra32 => score_rgb::<4, 2, 1, 0>(src, out, channel),
         PixelFormat::Yuyv | PixelFormat::Uyvy => score_yuv(src, out, channel, format),
     }
     Ok(())
@@ -346,6 +376,44 @@ mod tests {
             );
             let red = yuv_red(y, v) as f32;
             assert!((red - r).abs() <= 4.0);
+        }
+    }
+
+    extern crate std;
+    use proptest::prelude::*;
+    use std::vec::Vec;
+
+    /// Every RGB-like format and channel through the block fast path against
+    /// the one-pixel-at-a-time reference, for rows of every length (whole
+    /// blocks, tails and both).
+    fn reference(format: PixelFormat, channel: Channel, src: &[u8], out: &mut [u8]) {
+        let (n, [r, g, b]) = match format {
+            PixelFormat::Rgb24 => (3, [0, 1, 2]),
+            PixelFormat::Bgr24 => (3, [2, 1, 0]),
+            PixelFormat::Rgba32 => (4, [0, 1, 2]),
+            PixelFormat::Bgra32 => (4, [2, 1, 0]),
+            _ => unreachable!(),
+        };
+        for (o, px) in out.iter_mut().zip(src.chunks_exact(n)) {
+            *o = rgb_score(channel, px[r], px[g], px[b]);
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn block_path_matches_scalar_reference(
+            bytes in proptest::collection::vec(any::<u8>(), 0..400),
+            fmt in 0usize..4,
+            ch in 0usize..3,
+        ) {
+            let format = [PixelFormat::Rgb24, PixelFormat::Bgr24, PixelFormat::Rgba32, PixelFormat::Bgra32][fmt];
+            let channel = [Channel::Red, Channel::Redness, Channel::Luma][ch];
+            let w = bytes.len() / format.row_bytes(1);
+            let mut fast = Vec::from_iter(core::iter::repeat_n(0u8, w));
+            let mut slow = fast.clone();
+            score_row(format, channel, &bytes, &mut fast).unwrap();
+            reference(format, channel, &bytes, &mut slow);
+            prop_assert_eq!(fast, slow);
         }
     }
 

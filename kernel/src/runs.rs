@@ -60,8 +60,12 @@ pub fn extract<const R: usize>(
     let scores = &scores[..scores.len().min(u16::MAX as usize)];
     let mut x = 0usize;
     let n = scores.len();
-    // Skip background eight pixels at a time: most of a stripe is not laser.
+    // Skip background a block at a time: most of a stripe is not laser, and
+    // most rows have none at all.
     while x < n {
+        while x + SKIP <= n && block_max(&scores[x..x + SKIP]) <= threshold {
+            x += SKIP;
+        }
         while x + 8 <= n {
             let chunk = u64::from_le_bytes([
                 scores[x],
@@ -97,6 +101,16 @@ pub fn extract<const R: usize>(
         }
     }
     Ok(())
+}
+
+/// Pixels the fast skip tests at once.
+const SKIP: usize = 32;
+
+/// The largest score of a block (the compiler makes this a few vector
+/// `max` instructions).
+#[inline(always)]
+fn block_max(block: &[u8]) -> u8 {
+    block.iter().fold(0, |a, &b| a.max(b))
 }
 
 /// True when any byte lane of `chunk` is strictly greater than `t`
@@ -156,6 +170,45 @@ mod tests {
         assert_eq!(extract(&row, 0, &mut v), Err(RunOverflow));
         assert_eq!(v.len(), 2);
         assert_eq!(max_runs(5), 3);
+    }
+
+    /// The obvious per-pixel loop, the reference for the block skip and the
+    /// SWAR skip.
+    fn reference(scores: &[u8], t: u8) -> std::vec::Vec<(u16, u16)> {
+        let mut v = std::vec::Vec::new();
+        let mut start = None;
+        for (x, &s) in scores.iter().enumerate() {
+            match (s > t, start) {
+                (true, None) => start = Some(x),
+                (false, Some(s0)) => {
+                    v.push((s0 as u16, x as u16));
+                    start = None;
+                }
+                _ => {}
+            }
+        }
+        if let Some(s0) = start {
+            v.push((s0 as u16, scores.len() as u16));
+        }
+        v
+    }
+
+    use proptest::prelude::*;
+
+    proptest! {
+        /// Sparse rows (mostly background with a few bright pixels, as a
+        /// stripe is) and dense ones, at random thresholds.
+        #[test]
+        fn extract_matches_reference(
+            row in proptest::collection::vec(
+                prop_oneof![8 => 0u8..40, 1 => any::<u8>(), 1 => 200u8..=255], 0..300),
+            t in any::<u8>(),
+        ) {
+            let mut v: Vec<Run, 300> = Vec::new();
+            extract(&row, t, &mut v).unwrap();
+            let got: std::vec::Vec<_> = v.iter().map(|r| (r.start, r.end)).collect();
+            prop_assert_eq!(got, reference(&row, t));
+        }
     }
 
     #[test]

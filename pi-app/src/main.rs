@@ -2,6 +2,7 @@
 //!
 //! Parsing, I/O and hardware only; every decision is made by the kernel.
 
+mod bench;
 mod frames;
 mod options;
 mod replay;
@@ -23,12 +24,16 @@ enum Command {
     /// Run the detector on image files or folders (PNG, JPEG, PPM/PGM), one
     /// JSON line per frame on stdout.
     Replay(replay::ReplayArgs),
+    /// Time the kernel on image files against a plain read of the same
+    /// stripe bytes; prints one JSON object.
+    Bench(bench::BenchArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Replay(a) => replay::run(a),
+        Command::Bench(a) => bench::run(a),
     };
     match result {
         Ok(code) => code,

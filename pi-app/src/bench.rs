@@ -1,0 +1,154 @@
+//! `laserline bench`: the kernel alone against a plain read of the same
+//! stripe bytes (`../shared/DESIGN.md` §4).
+//!
+//! Frames are decoded to memory first. Then, `--passes` times each, the
+//! kernel runs over every frame (as a stream: each frame's automatic
+//! threshold comes from the frame before, as in `run`; `--prime` makes each
+//! frame choose its own first, as `replay` does), and a plain read sums
+//! every stripe byte of the same frames. The best pass of each is kept; the
+//! ratio is kernel / read.
+
+use crate::frames;
+use crate::options::DetectArgs;
+use crate::replay::AppDetector;
+use anyhow::{bail, Result};
+use clap::Args;
+use serde::Serialize;
+use std::hint::black_box;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    #[command(flatten)]
+    pub detect: DetectArgs,
+    /// Timed passes over all frames; the best is reported.
+    #[arg(long, default_value_t = 20)]
+    pub passes: u32,
+    /// Let every frame prime its own automatic threshold (an extra scoring
+    /// pass, what `replay` does with independent files).
+    #[arg(long)]
+    pub prime: bool,
+    /// Image files or folders, all of one size.
+    #[arg(required = true)]
+    pub paths: Vec<PathBuf>,
+}
+
+#[derive(Serialize, Debug)]
+struct BenchLine {
+    frames: usize,
+    width: u32,
+    stripe_rows: u16,
+    kernel_ns_per_frame: f64,
+    memscan_ns_per_frame: f64,
+    ratio: f64,
+    format: &'static str,
+    stripe_bytes: usize,
+    passes: u32,
+    prime: bool,
+    kernel_state_bytes: usize,
+}
+
+/// Reads every byte of `bytes` as little-endian u64 words (tail bytes one
+/// by one) and sums them; the caller keeps the sum with `black_box`.
+#[inline(never)]
+fn memscan(bytes: &[u8]) -> u64 {
+    let mut words = bytes.chunks_exact(8);
+    let mut acc = [0u64; 4];
+    for (i, w) in (&mut words).enumerate() {
+        let mut b = [0u8; 8];
+        b.copy_from_slice(w);
+        acc[i & 3] = acc[i & 3].wrapping_add(u64::from_le_bytes(b));
+    }
+    let tail: u64 = words.remainder().iter().map(|&b| b as u64).sum();
+    acc.iter().fold(tail, |a, &b| a.wrapping_add(b))
+}
+
+pub fn run(a: BenchArgs) -> Result<ExitCode> {
+    a.detect.validate()?;
+    if a.passes == 0 {
+        bail!("--passes 0: need at least one pass");
+    }
+    let files = frames::expand(&a.paths)?;
+    if files.is_empty() {
+        bail!("no image files in the given paths");
+    }
+    let mut decoded = Vec::with_capacity(files.len());
+    for p in &files {
+        decoded.push(frames::load(p)?);
+    }
+    let first = &decoded[0];
+    let key = (first.width, first.height, first.format);
+    for (f, p) in decoded.iter().zip(&files) {
+        if (f.width, f.height, f.format) != key {
+            bail!(
+                "{}: {}x{} {:?}, but {} is {}x{} {:?}; bench frames must share one size and format",
+                p.display(),
+                f.width,
+                f.height,
+                f.format,
+                files[0].display(),
+                key.0,
+                key.1,
+                key.2
+            );
+        }
+    }
+    let cfg = a.detect.config(key.0, key.1, key.2)?;
+    let mut det = Box::new(
+        AppDetector::new(cfg).map_err(|e| anyhow::anyhow!("{}: {e}", files[0].display()))?,
+    );
+    let stride = first.stride();
+    let (top, bottom) = (cfg.stripe.start as usize, cfg.stripe.end as usize);
+    let stripes: Vec<&[u8]> = decoded
+        .iter()
+        .map(|f| &f.data[top * stride..bottom * stride])
+        .collect();
+
+    // Warm-up: primes the stream's threshold, faults the pages in.
+    for f in &decoded {
+        det.process_frame(&f.data, stride, a.prime)
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
+    }
+    let mut best_kernel = f64::INFINITY;
+    let mut best_scan = f64::INFINITY;
+    for _ in 0..a.passes {
+        let t0 = Instant::now();
+        for f in &decoded {
+            let s = det
+                .process_frame(black_box(&f.data), stride, a.prime)
+                .map_err(|e| anyhow::anyhow!("{e}"))?;
+            black_box(s);
+        }
+        best_kernel = best_kernel.min(t0.elapsed().as_secs_f64());
+        let t0 = Instant::now();
+        let mut sum = 0u64;
+        for s in &stripes {
+            sum = sum.wrapping_add(memscan(black_box(s)));
+        }
+        black_box(sum);
+        best_scan = best_scan.min(t0.elapsed().as_secs_f64());
+    }
+    let n = decoded.len() as f64;
+    let kernel_ns = best_kernel * 1e9 / n;
+    let scan_ns = best_scan * 1e9 / n;
+    let line = BenchLine {
+        frames: decoded.len(),
+        width: key.0,
+        stripe_rows: cfg.stripe.len(),
+        kernel_ns_per_frame: kernel_ns,
+        memscan_ns_per_frame: scan_ns,
+        ratio: kernel_ns / scan_ns,
+        format: match key.2 {
+            laserline_kernel::PixelFormat::Gray8 => "gray8",
+            _ => "rgb24",
+        },
+        stripe_bytes: stripes[0].len(),
+        passes: a.passes,
+        prime: a.prime,
+        kernel_state_bytes: core::mem::size_of::<AppDetector>(),
+    };
+    println!("{}", serde_json::to_string(&line)?);
+    Ok(ExitCode::SUCCESS)
+}
