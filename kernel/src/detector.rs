@@ -310,7 +310,7 @@ impl<const W: usize, const R: usize, const L: usize, const B: usize> Detector<W,
             for (p, &s) in self.peaks[..w].iter_mut().zip(scores) {
                 *p = (*p).max(s);
             }
-            if (y - self.config.stripe.start) % 4 == 0 {
+            if (y - self.config.stripe.start).is_multiple_of(4) {
                 self.hist.add_row(scores);
             }
         }

@@ -226,7 +226,9 @@ const fn yuv_offsets(format: PixelFormat) -> [usize; 4] {
     }
 }
 
-fn score_yuv(src: &[u8], out: &mut [u8], channel: Channel, format: PixelFormat) {
+/// The reference for packed 4:2:2: one pixel pair at a time (the last pair
+/// of an odd width writes one pixel). The fast path must match it exactly.
+fn score_yuv_scalar(src: &[u8], out: &mut [u8], channel: Channel, format: PixelFormat) {
     let [y0, u, y1, v] = yuv_offsets(format);
     let mut pairs = out.chunks_mut(2).zip(src.chunks_exact(4));
     macro_rules! each {
@@ -245,6 +247,50 @@ fn score_yuv(src: &[u8], out: &mut [u8], channel: Channel, format: PixelFormat) 
         Channel::Redness => each!(|p| yuv_redness(p[u], p[v]), yuv_redness(p[u], p[v])),
         Channel::Red => each!(|p| yuv_red(p[y0], p[v]), yuv_red(p[y1], p[v])),
     }
+}
+
+/// Packed 4:2:2 fast path: whole blocks of [`BLOCK`] pixels (`BLOCK / 2`
+/// pairs) with constant byte offsets `[Y0, U, Y1, V]`, so the compiler
+/// vectorises them (`ld4` on aarch64); the tail goes to the reference.
+fn score_yuv<const Y0: usize, const U: usize, const Y1: usize, const V: usize>(
+    src: &[u8],
+    out: &mut [u8],
+    channel: Channel,
+    format: PixelFormat,
+) {
+    #[inline(always)]
+    fn go<const Y0: usize, const U: usize, const Y1: usize, const V: usize>(
+        src: &[u8],
+        out: &mut [u8],
+        f: impl Fn(u8, u8, u8, u8) -> (u8, u8),
+    ) -> usize {
+        let mut done = 0;
+        for (o, s) in out.chunks_exact_mut(BLOCK).zip(src.chunks_exact(BLOCK * 2)) {
+            // Always a whole block (chunks_exact); the `else` is never taken.
+            let Ok(o) = <&mut [u8; BLOCK]>::try_from(o) else {
+                continue;
+            };
+            for k in 0..BLOCK / 2 {
+                let (a, b) = f(s[4 * k + Y0], s[4 * k + U], s[4 * k + Y1], s[4 * k + V]);
+                o[2 * k] = a;
+                o[2 * k + 1] = b;
+            }
+            done += BLOCK;
+        }
+        done
+    }
+    let done = match channel {
+        Channel::Luma => go::<Y0, U, Y1, V>(src, out, |y0, _, y1, _| (y0, y1)),
+        Channel::Cr => go::<Y0, U, Y1, V>(src, out, |_, _, _, v| (yuv_cr(v), yuv_cr(v))),
+        Channel::Redness => go::<Y0, U, Y1, V>(src, out, |_, u, _, v| {
+            let r = yuv_redness(u, v);
+            (r, r)
+        }),
+        Channel::Red => {
+            go::<Y0, U, Y1, V>(src, out, |y0, _, y1, v| (yuv_red(y0, v), yuv_red(y1, v)))
+        }
+    };
+    score_yuv_scalar(&src[done * 2..], &mut out[done..], channel, format);
 }
 
 /// Scores the first `out.len()` pixels of `src` into `out`.
@@ -274,7 +320,8 @@ pub fn score_row(
         PixelFormat::Bgr24 => score_rgb::<3, 2, 1, 0>(src, out, channel),
         PixelFormat::Rgba32 => score_rgb::<4, 0, 1, 2>(src, out, channel),
         PixelFormat::Bgra32 => score_rgb::<4, 2, 1, 0>(src, out, channel),
-        PixelFormat::Yuyv | PixelFormat::Uyvy => score_yuv(src, out, channel, format),
+        PixelFormat::Yuyv => score_yuv::<0, 1, 2, 3>(src, out, channel, format),
+        PixelFormat::Uyvy => score_yuv::<1, 0, 3, 2>(src, out, channel, format),
     }
     Ok(())
 }
@@ -413,6 +460,26 @@ mod tests {
             let mut slow = fast.clone();
             score_row(format, channel, &bytes, &mut fast).unwrap();
             reference(format, channel, &bytes, &mut slow);
+            prop_assert_eq!(fast, slow);
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn yuv_block_path_matches_scalar_reference(
+            bytes in proptest::collection::vec(any::<u8>(), 0..400),
+            w_cut in 0usize..2,
+            uyvy in any::<bool>(),
+            ch in 0usize..4,
+        ) {
+            let format = if uyvy { PixelFormat::Uyvy } else { PixelFormat::Yuyv };
+            let channel = [Channel::Red, Channel::Redness, Channel::Luma, Channel::Cr][ch];
+            // Even and odd widths (an odd width uses half of the last pair).
+            let w = ((bytes.len() / 4) * 2).saturating_sub(w_cut);
+            let mut fast = Vec::from_iter(core::iter::repeat_n(0u8, w));
+            let mut slow = fast.clone();
+            score_row(format, channel, &bytes, &mut fast).unwrap();
+            score_yuv_scalar(&bytes[..format.row_bytes(w)], &mut slow, channel, format);
             prop_assert_eq!(fast, slow);
         }
     }

@@ -104,7 +104,7 @@ pub fn extract<const R: usize>(
 }
 
 /// Pixels the fast skip tests at once.
-const SKIP: usize = 32;
+const SKIP: usize = 64;
 
 /// The largest score of a block (the compiler makes this a few vector
 /// `max` instructions).
