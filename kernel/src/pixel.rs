@@ -162,29 +162,59 @@ fn rgb_score(channel: Channel, r: u8, g: u8, b: u8) -> u8 {
     }
 }
 
-fn score_rgb<const N: usize>(
+/// Scores packed RGB-like pixels of `N` bytes with red, green and blue at
+/// byte offsets `RI`, `GI`, `BI` (constants, so every index is known at
+/// compile time). Monomorphised per channel so no loop holds a match.
+fn score_rgb<const N: usize, const RI: usize, const GI: usize, const BI: usize>(
     src: &[u8],
     out: &mut [u8],
     channel: Channel,
-    [ri, gi, bi]: [usize; 3],
 ) {
-    // Monomorphised per channel so the inner loop has no match.
-    fn go<const N: usize>(
-        src: &[u8],
-        out: &mut [u8],
-        idx: [usize; 3],
-        f: impl Fn(u8, u8, u8) -> u8,
-    ) {
-        for (o, px) in out.iter_mut().zip(src.chunks_exact(N)) {
-            *o = f(px[idx[0]], px[idx[1]], px[idx[2]]);
+    match channel {
+        Channel::Red => blocks::<N, RI, GI, BI>(src, out, |r, _, _| r),
+        Channel::Redness => blocks::<N, RI, GI, BI>(src, out, redness),
+        Channel::Luma => blocks::<N, RI, GI, BI>(src, out, luma),
+        Channel::Cr => blocks::<N, RI, GI, BI>(src, out, |r, g, b| rgb_score(Channel::Cr, r, g, b)),
+    }
+}
+
+/// Pixels scored per block by the fast path.
+const BLOCK: usize = 16;
+
+/// The fast path: whole blocks of [`BLOCK`] pixels as fixed-size arrays with
+/// constant offsets, which the compiler turns into vector code (on aarch64
+/// `ld3`/`ld4` de-interleaving loads, lane-wise `umax` and `uqsub`), then the
+/// tail by [`score_rgb_scalar`].
+#[inline(always)]
+fn blocks<const N: usize, const RI: usize, const GI: usize, const BI: usize>(
+    src: &[u8],
+    out: &mut [u8],
+    f: impl Fn(u8, u8, u8) -> u8 + Copy,
+) {
+    let mut o_blocks = out.chunks_exact_mut(BLOCK);
+    let mut s_blocks = src.chunks_exact(BLOCK * N);
+    for (o, s) in (&mut o_blocks).zip(&mut s_blocks) {
+        // Always a whole block (chunks_exact); the `else` is never taken.
+        let Ok(o) = <&mut [u8; BLOCK]>::try_from(o) else {
+            continue;
+        };
+        for (k, o) in o.iter_mut().enumerate() {
+            *o = f(s[N * k + RI], s[N * k + GI], s[N * k + BI]);
         }
     }
-    let idx = [ri, gi, bi];
-    match channel {
-        Channel::Red => go::<N>(src, out, idx, |r, _, _| r),
-        Channel::Redness => go::<N>(src, out, idx, redness),
-        Channel::Luma => go::<N>(src, out, idx, luma),
-        Channel::Cr => go::<N>(src, out, idx, |r, g, b| rgb_score(Channel::Cr, r, g, b)),
+    score_rgb_scalar::<N, RI, GI, BI>(s_blocks.remainder(), o_blocks.into_remainder(), f);
+}
+
+/// The reference: one pixel at a time. The fast path must match it exactly
+/// (property test below).
+#[inline(always)]
+fn score_rgb_scalar<const N: usize, const RI: usize, const GI: usize, const BI: usize>(
+    src: &[u8],
+    out: &mut [u8],
+    f: impl Fn(u8, u8, u8) -> u8,
+) {
+    for (o, px) in out.iter_mut().zip(src.chunks_exact(N)) {
+        *o = f(px[RI], px[GI], px[BI]);
     }
 }
 
@@ -196,7 +226,9 @@ const fn yuv_offsets(format: PixelFormat) -> [usize; 4] {
     }
 }
 
-fn score_yuv(src: &[u8], out: &mut [u8], channel: Channel, format: PixelFormat) {
+/// The reference for packed 4:2:2: one pixel pair at a time (the last pair
+/// of an odd width writes one pixel). The fast path must match it exactly.
+fn score_yuv_scalar(src: &[u8], out: &mut [u8], channel: Channel, format: PixelFormat) {
     let [y0, u, y1, v] = yuv_offsets(format);
     let mut pairs = out.chunks_mut(2).zip(src.chunks_exact(4));
     macro_rules! each {
@@ -215,6 +247,50 @@ fn score_yuv(src: &[u8], out: &mut [u8], channel: Channel, format: PixelFormat) 
         Channel::Redness => each!(|p| yuv_redness(p[u], p[v]), yuv_redness(p[u], p[v])),
         Channel::Red => each!(|p| yuv_red(p[y0], p[v]), yuv_red(p[y1], p[v])),
     }
+}
+
+/// Packed 4:2:2 fast path: whole blocks of [`BLOCK`] pixels (`BLOCK / 2`
+/// pairs) with constant byte offsets `[Y0, U, Y1, V]`, so the compiler
+/// vectorises them (`ld4` on aarch64); the tail goes to the reference.
+fn score_yuv<const Y0: usize, const U: usize, const Y1: usize, const V: usize>(
+    src: &[u8],
+    out: &mut [u8],
+    channel: Channel,
+    format: PixelFormat,
+) {
+    #[inline(always)]
+    fn go<const Y0: usize, const U: usize, const Y1: usize, const V: usize>(
+        src: &[u8],
+        out: &mut [u8],
+        f: impl Fn(u8, u8, u8, u8) -> (u8, u8),
+    ) -> usize {
+        let mut done = 0;
+        for (o, s) in out.chunks_exact_mut(BLOCK).zip(src.chunks_exact(BLOCK * 2)) {
+            // Always a whole block (chunks_exact); the `else` is never taken.
+            let Ok(o) = <&mut [u8; BLOCK]>::try_from(o) else {
+                continue;
+            };
+            for k in 0..BLOCK / 2 {
+                let (a, b) = f(s[4 * k + Y0], s[4 * k + U], s[4 * k + Y1], s[4 * k + V]);
+                o[2 * k] = a;
+                o[2 * k + 1] = b;
+            }
+            done += BLOCK;
+        }
+        done
+    }
+    let done = match channel {
+        Channel::Luma => go::<Y0, U, Y1, V>(src, out, |y0, _, y1, _| (y0, y1)),
+        Channel::Cr => go::<Y0, U, Y1, V>(src, out, |_, _, _, v| (yuv_cr(v), yuv_cr(v))),
+        Channel::Redness => go::<Y0, U, Y1, V>(src, out, |_, u, _, v| {
+            let r = yuv_redness(u, v);
+            (r, r)
+        }),
+        Channel::Red => {
+            go::<Y0, U, Y1, V>(src, out, |y0, _, y1, v| (yuv_red(y0, v), yuv_red(y1, v)))
+        }
+    };
+    score_yuv_scalar(&src[done * 2..], &mut out[done..], channel, format);
 }
 
 /// Scores the first `out.len()` pixels of `src` into `out`.
@@ -240,11 +316,12 @@ pub fn score_row(
     let src = &src[..needed];
     match format {
         PixelFormat::Gray8 => out.copy_from_slice(src),
-        PixelFormat::Rgb24 => score_rgb::<3>(src, out, channel, [0, 1, 2]),
-        PixelFormat::Bgr24 => score_rgb::<3>(src, out, channel, [2, 1, 0]),
-        PixelFormat::Rgba32 => score_rgb::<4>(src, out, channel, [0, 1, 2]),
-        PixelFormat::Bgra32 => score_rgb::<4>(src, out, channel, [2, 1, 0]),
-        PixelFormat::Yuyv | PixelFormat::Uyvy => score_yuv(src, out, channel, format),
+        PixelFormat::Rgb24 => score_rgb::<3, 0, 1, 2>(src, out, channel),
+        PixelFormat::Bgr24 => score_rgb::<3, 2, 1, 0>(src, out, channel),
+        PixelFormat::Rgba32 => score_rgb::<4, 0, 1, 2>(src, out, channel),
+        PixelFormat::Bgra32 => score_rgb::<4, 2, 1, 0>(src, out, channel),
+        PixelFormat::Yuyv => score_yuv::<0, 1, 2, 3>(src, out, channel, format),
+        PixelFormat::Uyvy => score_yuv::<1, 0, 3, 2>(src, out, channel, format),
     }
     Ok(())
 }
@@ -346,6 +423,64 @@ mod tests {
             );
             let red = yuv_red(y, v) as f32;
             assert!((red - r).abs() <= 4.0);
+        }
+    }
+
+    extern crate std;
+    use proptest::prelude::*;
+    use std::vec::Vec;
+
+    /// Every RGB-like format and channel through the block fast path against
+    /// the one-pixel-at-a-time reference, for rows of every length (whole
+    /// blocks, tails and both).
+    fn reference(format: PixelFormat, channel: Channel, src: &[u8], out: &mut [u8]) {
+        let (n, [r, g, b]) = match format {
+            PixelFormat::Rgb24 => (3, [0, 1, 2]),
+            PixelFormat::Bgr24 => (3, [2, 1, 0]),
+            PixelFormat::Rgba32 => (4, [0, 1, 2]),
+            PixelFormat::Bgra32 => (4, [2, 1, 0]),
+            _ => unreachable!(),
+        };
+        for (o, px) in out.iter_mut().zip(src.chunks_exact(n)) {
+            *o = rgb_score(channel, px[r], px[g], px[b]);
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn block_path_matches_scalar_reference(
+            bytes in proptest::collection::vec(any::<u8>(), 0..400),
+            fmt in 0usize..4,
+            ch in 0usize..3,
+        ) {
+            let format = [PixelFormat::Rgb24, PixelFormat::Bgr24, PixelFormat::Rgba32, PixelFormat::Bgra32][fmt];
+            let channel = [Channel::Red, Channel::Redness, Channel::Luma][ch];
+            let w = bytes.len() / format.row_bytes(1);
+            let mut fast = Vec::from_iter(core::iter::repeat_n(0u8, w));
+            let mut slow = fast.clone();
+            score_row(format, channel, &bytes, &mut fast).unwrap();
+            reference(format, channel, &bytes, &mut slow);
+            prop_assert_eq!(fast, slow);
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn yuv_block_path_matches_scalar_reference(
+            bytes in proptest::collection::vec(any::<u8>(), 0..400),
+            w_cut in 0usize..2,
+            uyvy in any::<bool>(),
+            ch in 0usize..4,
+        ) {
+            let format = if uyvy { PixelFormat::Uyvy } else { PixelFormat::Yuyv };
+            let channel = [Channel::Red, Channel::Redness, Channel::Luma, Channel::Cr][ch];
+            // Even and odd widths (an odd width uses half of the last pair).
+            let w = ((bytes.len() / 4) * 2).saturating_sub(w_cut);
+            let mut fast = Vec::from_iter(core::iter::repeat_n(0u8, w));
+            let mut slow = fast.clone();
+            score_row(format, channel, &bytes, &mut fast).unwrap();
+            score_yuv_scalar(&bytes[..format.row_bytes(w)], &mut slow, channel, format);
+            prop_assert_eq!(fast, slow);
         }
     }
 

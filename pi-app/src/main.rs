@@ -2,6 +2,7 @@
 //!
 //! Parsing, I/O and hardware only; every decision is made by the kernel.
 
+mod bench;
 mod calibrate;
 mod replay;
 mod report;
@@ -29,6 +30,9 @@ enum Command {
     /// Fit the range model to a calibration record, or find the stripe on
     /// clear-floor frames.
     Calibrate(calibrate::CalibrateArgs),
+    /// Time the kernel on image files against a plain read of the same
+    /// stripe bytes; prints one JSON object.
+    Bench(bench::BenchArgs),
 }
 
 fn main() -> ExitCode {
@@ -36,6 +40,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Replay(a) => replay::run(a),
         Command::Calibrate(a) => calibrate::run(a),
+        Command::Bench(a) => bench::run(a),
     };
     match result {
         Ok(code) => code,

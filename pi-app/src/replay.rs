@@ -193,7 +193,7 @@ const BAND_MARGIN: f32 = 0.06;
 
 /// Finds the laser's band from the first frames (of the first frame's size).
 /// On failure it says why on stderr and the whole height is used.
-fn auto_band(args: &DetectArgs, files: &[PathBuf]) -> Option<((u32, u32), Span)> {
+pub(crate) fn auto_band(args: &DetectArgs, files: &[PathBuf]) -> Option<((u32, u32), Span)> {
     let channel = crate::options::parse_channel(&args.channel).ok()?;
     let mut finder: Option<(Box<BandFinder<4096, 4096>>, (u32, u32))> = None;
     for path in files.iter().take(BAND_FRAMES) {

@@ -1,0 +1,204 @@
+//! `laserline bench`: the kernel alone against a plain read of the same
+//! stripe bytes (`../shared/DESIGN.md` §4).
+//!
+//! Frames are decoded to memory first. Then, `--passes` times each, the
+//! kernel runs over every frame (as a stream: each frame's automatic
+//! threshold comes from the frame before, as in `run`; `--prime` makes each
+//! frame choose its own first, as `replay` does), and a plain read sums
+//! every stripe byte of the same frames. The best pass of each is kept; the
+//! ratio is kernel / read.
+
+use crate::frames;
+use crate::options::DetectArgs;
+use crate::replay::AppDetector;
+use anyhow::{bail, Result};
+use clap::Args;
+use laserline_kernel::PixelFormat;
+use serde::Serialize;
+use std::hint::black_box;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    #[command(flatten)]
+    pub detect: DetectArgs,
+    /// Timed passes over all frames; the best is reported.
+    #[arg(long, default_value_t = 20)]
+    pub passes: u32,
+    /// Let every frame prime its own automatic threshold (an extra scoring
+    /// pass, what `replay` does with independent files).
+    #[arg(long)]
+    pub prime: bool,
+    /// Convert the decoded RGB frames to this layout in memory before timing
+    /// (`yuyv`: what a V4L2 webcam delivers; BT.601, chroma averaged per
+    /// pixel pair). Default: as decoded (RGB24 or grey).
+    #[arg(long = "as", value_parser = ["decoded", "yuyv"], default_value = "decoded")]
+    pub as_format: String,
+    /// Image files or folders, all of one size.
+    #[arg(required = true)]
+    pub paths: Vec<PathBuf>,
+}
+
+#[derive(Serialize, Debug)]
+struct BenchLine {
+    frames: usize,
+    width: u32,
+    stripe_rows: u16,
+    kernel_ns_per_frame: f64,
+    memscan_ns_per_frame: f64,
+    ratio: f64,
+    format: &'static str,
+    stripe_bytes: usize,
+    passes: u32,
+    prime: bool,
+    kernel_state_bytes: usize,
+}
+
+/// Reads every byte of `bytes` as little-endian u64 words (tail bytes one
+/// by one) and sums them; the caller keeps the sum with `black_box`.
+#[inline(never)]
+fn memscan(bytes: &[u8]) -> u64 {
+    let mut words = bytes.chunks_exact(8);
+    let mut acc = [0u64; 4];
+    for (i, w) in (&mut words).enumerate() {
+        let mut b = [0u8; 8];
+        b.copy_from_slice(w);
+        acc[i & 3] = acc[i & 3].wrapping_add(u64::from_le_bytes(b));
+    }
+    let tail: u64 = words.remainder().iter().map(|&b| b as u64).sum();
+    acc.iter().fold(tail, |a, &b| a.wrapping_add(b))
+}
+
+pub fn run(a: BenchArgs) -> Result<ExitCode> {
+    a.detect.validate()?;
+    if a.passes == 0 {
+        bail!("--passes 0: need at least one pass");
+    }
+    let files = frames::expand(&a.paths)?;
+    if files.is_empty() {
+        bail!("no image files in the given paths");
+    }
+    let mut decoded = Vec::with_capacity(files.len());
+    for p in &files {
+        let mut f = frames::load(p)?;
+        if a.as_format == "yuyv" {
+            if f.format != PixelFormat::Rgb24 {
+                bail!("{}: --as yuyv needs colour frames", p.display());
+            }
+            f = to_yuyv(&f);
+        }
+        decoded.push(f);
+    }
+    let first = &decoded[0];
+    let key = (first.width, first.height, first.format);
+    for (f, p) in decoded.iter().zip(&files) {
+        if (f.width, f.height, f.format) != key {
+            bail!(
+                "{}: {}x{} {:?}, but {} is {}x{} {:?}; bench frames must share one size and format",
+                p.display(),
+                f.width,
+                f.height,
+                f.format,
+                files[0].display(),
+                key.0,
+                key.1,
+                key.2
+            );
+        }
+    }
+    let band = if a.detect.stripe_is_auto() {
+        crate::replay::auto_band(&a.detect, &files)
+    } else {
+        None
+    };
+    let cfg = a.detect.config(key.0, key.1, key.2, band.map(|b| b.1))?;
+    let mut det = Box::new(
+        AppDetector::new(cfg).map_err(|e| anyhow::anyhow!("{}: {e}", files[0].display()))?,
+    );
+    let stride = first.stride();
+    let (top, bottom) = (cfg.stripe.start as usize, cfg.stripe.end as usize);
+    let stripes: Vec<&[u8]> = decoded
+        .iter()
+        .map(|f| &f.data[top * stride..bottom * stride])
+        .collect();
+
+    // Warm-up: primes the stream's threshold, faults the pages in.
+    for f in &decoded {
+        det.process_frame(&f.data, stride, a.prime)
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
+    }
+    let mut best_kernel = f64::INFINITY;
+    let mut best_scan = f64::INFINITY;
+    for _ in 0..a.passes {
+        let t0 = Instant::now();
+        for f in &decoded {
+            let s = det
+                .process_frame(black_box(&f.data), stride, a.prime)
+                .map_err(|e| anyhow::anyhow!("{e}"))?;
+            black_box(s);
+        }
+        best_kernel = best_kernel.min(t0.elapsed().as_secs_f64());
+        let t0 = Instant::now();
+        let mut sum = 0u64;
+        for s in &stripes {
+            sum = sum.wrapping_add(memscan(black_box(s)));
+        }
+        black_box(sum);
+        best_scan = best_scan.min(t0.elapsed().as_secs_f64());
+    }
+    let n = decoded.len() as f64;
+    let kernel_ns = best_kernel * 1e9 / n;
+    let scan_ns = best_scan * 1e9 / n;
+    let line = BenchLine {
+        frames: decoded.len(),
+        width: key.0,
+        stripe_rows: cfg.stripe.len(),
+        kernel_ns_per_frame: kernel_ns,
+        memscan_ns_per_frame: scan_ns,
+        ratio: kernel_ns / scan_ns,
+        format: match key.2 {
+            PixelFormat::Gray8 => "gray8",
+            PixelFormat::Yuyv => "yuyv",
+            _ => "rgb24",
+        },
+        stripe_bytes: stripes[0].len(),
+        passes: a.passes,
+        prime: a.prime,
+        kernel_state_bytes: core::mem::size_of::<AppDetector>(),
+    };
+    println!("{}", serde_json::to_string(&line)?);
+    Ok(ExitCode::SUCCESS)
+}
+
+/// RGB24 to packed YUYV, BT.601 full range, chroma averaged over each pixel
+/// pair (an odd width repeats its last pixel).
+fn to_yuyv(f: &frames::Frame) -> frames::Frame {
+    let (w, h) = (f.width as usize, f.height as usize);
+    let stride = PixelFormat::Yuyv.row_bytes(w);
+    let mut data = vec![0u8; stride * h];
+    let c = |v: i32| v.clamp(0, 255) as u8;
+    for y in 0..h {
+        for p in 0..w.div_ceil(2) {
+            let (mut us, mut vs) = (0i32, 0i32);
+            let mut ys = [0i32; 2];
+            for (k, yk) in ys.iter_mut().enumerate() {
+                let i = (y * w + (2 * p + k).min(w - 1)) * 3;
+                let (r, g, b) = (f.data[i] as i32, f.data[i + 1] as i32, f.data[i + 2] as i32);
+                let l = (77 * r + 150 * g + 29 * b) >> 8;
+                *yk = l;
+                us += ((b - l) * 144) >> 8;
+                vs += ((r - l) * 183) >> 8;
+            }
+            let o = y * stride + 4 * p;
+            data[o..o + 4].copy_from_slice(&[c(ys[0]), c(128 + us / 2), c(ys[1]), c(128 + vs / 2)]);
+        }
+    }
+    frames::Frame {
+        width: f.width,
+        height: f.height,
+        format: PixelFormat::Yuyv,
+        data,
+    }
+}
