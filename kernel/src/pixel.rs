@@ -117,6 +117,9 @@ impl core::fmt::Display for PixelError {
 
 impl core::error::Error for PixelError {}
 
+#[cfg(target_arch = "x86_64")]
+mod x86;
+
 #[inline(always)]
 fn redness(r: u8, g: u8, b: u8) -> u8 {
     r.saturating_sub(g.max(b))
@@ -170,6 +173,18 @@ fn score_rgb<const N: usize, const RI: usize, const GI: usize, const BI: usize>(
     out: &mut [u8],
     channel: Channel,
 ) {
+    #[cfg(target_arch = "x86_64")]
+    if N == 3 && matches!(channel, Channel::Red | Channel::Redness) {
+        let redness_ch = channel == Channel::Redness;
+        let done = x86::rgb3::<RI, GI, BI>(src, out, redness_ch);
+        let (src, out) = (&src[done * N..], &mut out[done..]);
+        if redness_ch {
+            score_rgb_scalar::<N, RI, GI, BI>(src, out, redness);
+        } else {
+            score_rgb_scalar::<N, RI, GI, BI>(src, out, |r, _, _| r);
+        }
+        return;
+    }
     match channel {
         Channel::Red => blocks::<N, RI, GI, BI>(src, out, |r, _, _| r),
         Channel::Redness => blocks::<N, RI, GI, BI>(src, out, redness),
@@ -278,6 +293,17 @@ fn score_yuv<const Y0: usize, const U: usize, const Y1: usize, const V: usize>(
             done += BLOCK;
         }
         done
+    }
+    #[cfg(target_arch = "x86_64")]
+    if matches!(channel, Channel::Luma | Channel::Redness) {
+        let redness_ch = channel == Channel::Redness;
+        let done = if U == 0 {
+            x86::yuv422::<true>(src, out, redness_ch)
+        } else {
+            x86::yuv422::<false>(src, out, redness_ch)
+        };
+        score_yuv_scalar(&src[done * 2..], &mut out[done..], channel, format);
+        return;
     }
     let done = match channel {
         Channel::Luma => go::<Y0, U, Y1, V>(src, out, |y0, _, y1, _| (y0, y1)),
@@ -481,6 +507,56 @@ mod tests {
             score_row(format, channel, &bytes, &mut fast).unwrap();
             score_yuv_scalar(&bytes[..format.row_bytes(w)], &mut slow, channel, format);
             prop_assert_eq!(fast, slow);
+        }
+    }
+
+    /// Every (U, V) pair through the block path (SSE2 on x86-64, the
+    /// portable blocks elsewhere) against the pair-at-a-time reference, in
+    /// both byte orders: the chroma arithmetic has no untested corner.
+    #[test]
+    fn yuv_block_path_matches_reference_for_every_chroma_pair() {
+        for format in [PixelFormat::Yuyv, PixelFormat::Uyvy] {
+            let [y0, u, y1, v] = yuv_offsets(format);
+            for channel in [Channel::Red, Channel::Redness, Channel::Luma, Channel::Cr] {
+                // 8 pairs (one 16-pixel block) per row, 8192 rows.
+                let mut src = [0u8; 32];
+                for row in 0..8192u32 {
+                    for k in 0..8u32 {
+                        let uv = row * 8 + k;
+                        let p = &mut src[4 * k as usize..4 * k as usize + 4];
+                        p[u] = (uv >> 8) as u8;
+                        p[v] = uv as u8;
+                        p[y0] = (uv * 7) as u8;
+                        p[y1] = (uv * 13 + 5) as u8;
+                    }
+                    let (mut fast, mut slow) = ([0u8; 16], [0u8; 16]);
+                    score_row(format, channel, &src, &mut fast).unwrap();
+                    score_yuv_scalar(&src, &mut slow, channel, format);
+                    assert_eq!(fast, slow, "{format:?} {channel:?} row {row}");
+                }
+            }
+        }
+    }
+
+    /// RGB24/BGR24 red and redness over many 16-pixel blocks of every byte
+    /// value in every position (the SSE2 de-interleave on x86-64).
+    #[test]
+    fn rgb_block_path_matches_reference_for_every_byte_position() {
+        let mut src = [0u8; 48 * 4 + 7];
+        for seed in 0..=255u32 {
+            for (i, b) in src.iter_mut().enumerate() {
+                *b = (seed.wrapping_mul(31).wrapping_add(i as u32 * 97) ^ (i as u32 >> 2)) as u8;
+            }
+            let w = src.len() / 3;
+            for format in [PixelFormat::Rgb24, PixelFormat::Bgr24] {
+                for channel in [Channel::Red, Channel::Redness, Channel::Luma] {
+                    let mut fast = std::vec![0u8; w];
+                    let mut slow = fast.clone();
+                    score_row(format, channel, &src, &mut fast).unwrap();
+                    reference(format, channel, &src, &mut slow);
+                    assert_eq!(fast, slow, "{format:?} {channel:?} seed {seed}");
+                }
+            }
         }
     }
 

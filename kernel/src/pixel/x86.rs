@@ -1,0 +1,142 @@
+//! SSE2 fast paths for x86-64, where SSE2 is always present.
+//!
+//! Why: on x86-64 the portable block code of the parent module does not
+//! vectorise for the 3-byte and 4:2:2 layouts (without SSSE3's `pshufb`
+//! LLVM finds no cheap de-interleave and scalarises: callgrind counted
+//! about 7 instructions per RGB24 pixel and 12 per YUYV pixel). aarch64 does
+//! not need this: there the portable code becomes `ld3`/`ld4` loops.
+//!
+//! The intrinsics come through `safe_arch`, which wraps each one in a safe
+//! function behind `#[cfg(target_feature = "sse2")]` (always true on
+//! x86-64): calling `core::arch` directly would need `unsafe`, which this
+//! crate forbids, even though SSE2 is part of the target. The results equal the scalar reference exactly
+//! (property tests in the parent module, and an exhaustive chroma test).
+
+use safe_arch::{
+    bitand_m128i as and, bitandnot_m128i as andnot, bitor_m128i as or,
+    cmp_gt_mask_i32_m128i as gt32, load_unaligned_m128i, m128i, max_u8_m128i as max_u8,
+    mul_i16_horizontal_add_m128i as madd16, pack_i16_to_u8_m128i as pack_u8,
+    pack_i32_to_i16_m128i as pack_i16, set_splat_i16_m128i as splat16,
+    set_splat_i32_m128i as splat32, shr_imm_i32_m128i as sra32, shr_imm_u16_m128i as srl16,
+    store_unaligned_m128i, sub_i16_m128i as sub16, sub_saturating_u8_m128i as subs_u8,
+    unpack_high_i64_m128i, unpack_low_i8_m128i,
+};
+
+#[inline(always)]
+fn load(b: &[u8]) -> m128i {
+    let mut a = [0u8; 16];
+    a.copy_from_slice(&b[..16]);
+    load_unaligned_m128i(&a)
+}
+
+#[inline(always)]
+fn store(v: m128i, out: &mut [u8; 16]) {
+    store_unaligned_m128i(out, v);
+}
+
+/// `[a0, b0, a1, b1, …, a7, b7]`.
+#[inline(always)]
+fn lo8(a: m128i, b: m128i) -> m128i {
+    unpack_low_i8_m128i(a, b)
+}
+
+/// The upper half of `a` in both halves.
+#[inline(always)]
+fn hi64(a: m128i) -> m128i {
+    unpack_high_i64_m128i(a, a)
+}
+
+/// Splits 48 bytes of packed 3-byte pixels into the 16 bytes at offset 0,
+/// 1 and 2 of each pixel (the SSE2 de-interleave network OpenCV also uses:
+/// four rounds of byte interleaving undo the stride 3).
+#[inline(always)]
+fn deinterleave3(s: &[u8]) -> [m128i; 3] {
+    let (t00, t01, t02) = (load(&s[..16]), load(&s[16..32]), load(&s[32..48]));
+    let t10 = lo8(t00, hi64(t01));
+    let t11 = lo8(hi64(t00), t02);
+    let t12 = lo8(t01, hi64(t02));
+    let t20 = lo8(t10, hi64(t11));
+    let t21 = lo8(hi64(t10), t12);
+    let t22 = lo8(t11, hi64(t12));
+    let t30 = lo8(t20, hi64(t21));
+    let t31 = lo8(hi64(t20), t22);
+    let t32 = lo8(t21, hi64(t22));
+    [
+        lo8(t30, hi64(t31)),
+        lo8(hi64(t30), t32),
+        lo8(t31, hi64(t32)),
+    ]
+}
+
+/// Red (`redness == false`) or R − max(G, B) of 3-byte pixels with red at
+/// byte `RI` and green/blue at `GI`/`BI`, 16 pixels at a time. Returns the
+/// pixels done (whole blocks); the caller scores the rest.
+pub(super) fn rgb3<const RI: usize, const GI: usize, const BI: usize>(
+    src: &[u8],
+    out: &mut [u8],
+    redness: bool,
+) -> usize {
+    let mut done = 0;
+    for (o, s) in out.chunks_exact_mut(16).zip(src.chunks_exact(48)) {
+        // Always 16 bytes (chunks_exact); the `else` is never taken.
+        let Ok(o) = <&mut [u8; 16]>::try_from(o) else {
+            continue;
+        };
+        let c = deinterleave3(s);
+        let v = if redness {
+            subs_u8(c[RI], max_u8(c[GI], c[BI]))
+        } else {
+            c[RI]
+        };
+        store(v, o);
+        done += 16;
+    }
+    done
+}
+
+/// Packed 4:2:2, 16 pixels (8 pairs, 32 bytes) at a time: luma, or redness
+/// from the chroma (`min(88·U' + 542·V', 359·V' − 454·U') >> 8`, clamped,
+/// as the scalar `yuv_redness`). `UYVY` is the byte order `U Y0 V Y1`
+/// instead of `Y0 U Y1 V`. Returns the pixels done.
+pub(super) fn yuv422<const UYVY: bool>(src: &[u8], out: &mut [u8], redness: bool) -> usize {
+    let mut done = 0;
+    let low = splat16(0x00ff);
+    for (o, s) in out.chunks_exact_mut(16).zip(src.chunks_exact(32)) {
+        let Ok(o) = <&mut [u8; 16]>::try_from(o) else {
+            continue;
+        };
+        let (a, b) = (load(&s[..16]), load(&s[16..32]));
+        // As u16 lanes, a pair is [Y0 | U << 8, Y1 | V << 8] (YUYV) or
+        // [U | Y0 << 8, V | Y1 << 8] (UYVY).
+        let (lum, chroma) = if UYVY {
+            ([srl16::<8>(a), srl16::<8>(b)], [and(a, low), and(b, low)])
+        } else {
+            ([and(a, low), and(b, low)], [srl16::<8>(a), srl16::<8>(b)])
+        };
+        let v = if redness {
+            let k = splat16(128);
+            // [88, 542] and [-454, 359] per (U', V') lane pair.
+            let kg = splat32((542 << 16) | 88);
+            let kb = splat32((359 << 16) | (-454i32 & 0xffff));
+            let red = |uv: m128i| {
+                let uv = sub16(uv, k);
+                let rg = madd16(uv, kg);
+                let rb = madd16(uv, kb);
+                // min(rg, rb) for i32 lanes (SSE2 has no pminsd).
+                let gt = gt32(rg, rb);
+                let m = or(and(gt, rb), andnot(gt, rg));
+                sra32::<8>(m)
+            };
+            // |min >> 8| < 400 fits i16; packus clamps to 0..=255 as
+            // `clamp_u8` does. One score per pair, then doubled.
+            let pairs = pack_i16(red(chroma[0]), red(chroma[1]));
+            let bytes = pack_u8(pairs, pairs);
+            lo8(bytes, bytes)
+        } else {
+            pack_u8(lum[0], lum[1])
+        };
+        store(v, o);
+        done += 16;
+    }
+    done
+}
