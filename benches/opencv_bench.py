@@ -17,6 +17,15 @@ criterion benches), e.g.
 
 ``--threshold auto`` is not OpenCV's; give the kernel's fixed value (the
 threshold does not change OpenCV's cost noticeably).
+
+``--manifest FILE`` is how ``laserline-compare`` calls it: a JSON object
+``{"width", "rows", "format": "rgb24"|"yuyv", "items": [{"scores", "stripe",
+"threshold", "blobs"}]}`` naming raw files of the kernel's own score image of
+each stripe and of the stripe's camera bytes, the threshold the kernel used
+and the number of components it found. ``threshold_cc`` runs on the kernel's
+scores (so both label the same mask, and ``blobs_match`` says whether OpenCV
+found as many components); ``full`` starts from the camera bytes (for YUYV
+with ``cvtColor(COLOR_YUV2RGB_YUYV)`` first).
 """
 import argparse
 import glob
@@ -28,7 +37,8 @@ import time
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("paths", nargs="+", help="image files or folders")
+    ap.add_argument("paths", nargs="*", help="image files or folders")
+    ap.add_argument("--manifest", help="raw stripes and scores from laserline-compare")
     ap.add_argument("--stripe", default="0.70:0.90", help="rows as fractions A:B of the height")
     ap.add_argument("--threshold", type=int, default=60, help="score threshold (laser when score > N)")
     ap.add_argument("--passes", type=int, default=20, help="timed passes, best kept")
@@ -40,6 +50,22 @@ def main() -> int:
         print(f"opencv_bench: {e} (pip install opencv-python-headless numpy)", file=sys.stderr)
         return 2
     cv2.setNumThreads(1)
+
+    def best(fn, items):
+        for x in items:  # warm-up
+            fn(x)
+        b = float("inf")
+        for _ in range(a.passes):
+            t0 = time.perf_counter()
+            for x in items:
+                fn(x)
+            b = min(b, time.perf_counter() - t0)
+        return b / len(items) * 1e9
+
+    if a.manifest:
+        return manifest(a, cv2, np, best)
+    if not a.paths:
+        ap.error("give image paths or --manifest")
     files = []
     for p in a.paths:
         if os.path.isdir(p):
@@ -79,17 +105,6 @@ def main() -> int:
         b, g, r = cv2.split(stripe)
         return threshold_cc(cv2.subtract(r, cv2.max(g, b)))
 
-    def best(fn, items):
-        for x in items:  # warm-up
-            fn(x)
-        b = float("inf")
-        for _ in range(a.passes):
-            t0 = time.perf_counter()
-            for x in items:
-                fn(x)
-            b = min(b, time.perf_counter() - t0)
-        return b / len(items) * 1e9
-
     n_cc = best(threshold_cc, scores)
     n_full = best(full, stripes)
     blobs = int(np.mean([threshold_cc(s)[0] - 1 for s in scores]))
@@ -98,6 +113,41 @@ def main() -> int:
         "frames": len(files), "width": stripes[0].shape[1], "stripe_rows": stripes[0].shape[0],
         "threshold": t, "blobs_mean": blobs,
         "threshold_cc_ns_per_frame": round(n_cc, 1), "full_ns_per_frame": round(n_full, 1),
+    }))
+    return 0
+
+
+def manifest(a, cv2, np, best) -> int:
+    with open(a.manifest) as f:
+        m = json.load(f)
+    w, rows, fmt = m["width"], m["rows"], m["format"]
+    items = []
+    for it in m["items"]:
+        scores = np.fromfile(it["scores"], dtype=np.uint8).reshape(rows, w)
+        raw = np.fromfile(it["stripe"], dtype=np.uint8)
+        stripe = raw.reshape(rows, w, 3) if fmt == "rgb24" else raw.reshape(rows, w, 2)
+        items.append((scores, stripe, int(it["threshold"]), int(it["blobs"])))
+
+    def threshold_cc(x):
+        score, _, t, _ = x
+        _, mask = cv2.threshold(score, t, 255, cv2.THRESH_BINARY)
+        return cv2.connectedComponentsWithStats(mask, connectivity=8)
+
+    def full(x):
+        _, stripe, t, _ = x
+        rgb = stripe if fmt == "rgb24" else cv2.cvtColor(stripe, cv2.COLOR_YUV2RGB_YUYV)
+        r, g, b = cv2.split(rgb)
+        score = cv2.subtract(r, cv2.max(g, b))
+        _, mask = cv2.threshold(score, t, 255, cv2.THRESH_BINARY)
+        return cv2.connectedComponentsWithStats(mask, connectivity=8)
+
+    counts = [threshold_cc(x)[0] - 1 for x in items]
+    print(json.dumps({
+        "peer": "opencv", "version": cv2.__version__, "threads": cv2.getNumThreads(),
+        "frames": len(items), "width": w, "stripe_rows": rows, "format": fmt,
+        "blobs": counts, "blobs_match": counts == [x[3] for x in items],
+        "threshold_cc_ns_per_frame": round(best(threshold_cc, items), 1),
+        "full_ns_per_frame": round(best(full, items), 1),
     }))
     return 0
 
