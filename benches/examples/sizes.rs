@@ -1,34 +1,34 @@
-//! Prints the kernel state size of a few detector instances.
+//! Prints the kernel's state size (`core::mem::size_of`) for the detector
+//! types the app and the benches use and for 640- and 1640-wide frames,
+//! with worst-case capacities (`R = W/2` runs, `L = 2R` slots: never
+//! overflows) and with smaller ones (an overflow is flagged and the
+//! decision is `Stop`). `cargo run -p laserline-benches --example sizes`
 use laserline_kernel::{Detector, Labeler, LineProfile};
 use std::mem::size_of;
 
+macro_rules! row {
+    ($what:literal, $t:ty) => {
+        println!(
+            "| {} | `{}` | {} | {:.1} |",
+            $what,
+            stringify!($t),
+            size_of::<$t>(),
+            size_of::<$t>() as f64 / 1024.0
+        );
+    };
+}
+
 fn main() {
-    println!("LineProfile<640> {}", size_of::<LineProfile<640>>());
-    println!("LineProfile<1640> {}", size_of::<LineProfile<1640>>());
-    println!("Labeler<64,128,32> {}", size_of::<Labeler<64, 128, 32>>());
-    println!("Labeler<320,640,64> {}", size_of::<Labeler<320, 640, 64>>());
-    println!(
-        "Detector<640,64,128,32> {}",
-        size_of::<Detector<640, 64, 128, 32>>()
-    );
-    println!(
-        "Detector<640,80,160,32> {}",
-        size_of::<Detector<640, 80, 160, 32>>()
-    );
-    println!(
-        "Detector<640,320,640,64> {}",
-        size_of::<Detector<640, 320, 640, 64>>()
-    );
-    println!(
-        "Detector<1640,164,328,32> {}",
-        size_of::<Detector<1640, 164, 328, 32>>()
-    );
-    println!(
-        "Detector<1640,820,1640,64> {}",
-        size_of::<Detector<1640, 820, 1640, 64>>()
-    );
-    println!(
-        "Detector<4096,2048,4096,1024> {}",
-        size_of::<Detector<4096, 2048, 4096, 1024>>()
-    );
+    println!("| what | type | bytes | KiB |");
+    println!("|---|---|---:|---:|");
+    row!("app (`laserline`, up to 4096 wide)", Detector<4096, 2048, 4096, 1024>);
+    row!("640 wide, worst case", Detector<640, 320, 640, 256>);
+    row!("640 wide, 64 runs/row, 128 slots", Detector<640, 64, 128, 64>);
+    row!("640 wide, 32 runs/row, 64 slots", Detector<640, 32, 64, 32>);
+    row!("1640 wide, worst case", Detector<1640, 820, 1640, 256>);
+    row!("1640 wide, 64 runs/row, 128 slots", Detector<1640, 64, 128, 64>);
+    row!("line profile, 640 columns", LineProfile<640>);
+    row!("line profile, 1640 columns", LineProfile<1640>);
+    row!("labeller, 320 runs, 640 slots, 256 blobs", Labeler<320, 640, 256>);
+    row!("labeller, 64 runs, 128 slots, 64 blobs", Labeler<64, 128, 64>);
 }
