@@ -202,6 +202,17 @@ fn run_opencv(
 }
 
 fn main() -> ExitCode {
+    // The detector is a few MB (65535 blob outputs); unoptimised builds
+    // (the CI smoke run) build it on the stack before boxing it.
+    std::thread::Builder::new()
+        .stack_size(256 << 20)
+        .spawn(run)
+        .expect("spawn")
+        .join()
+        .unwrap_or(ExitCode::FAILURE)
+}
+
+fn run() -> ExitCode {
     let a = match parse() {
         Ok(a) => a,
         Err(e) => {
