@@ -145,6 +145,33 @@ fn yuv_redness(u: u8, v: u8) -> u8 {
     clamp_u8(r_g.min(r_b) >> 8)
 }
 
+/// [`yuv_redness`] in 16-bit arithmetic for the vectorised path (8 lanes
+/// per 128-bit register instead of 4). With 542 = 512 + 30, 359 = 256 + 103 and
+/// −454 = −512 + 58, each `>> 8` splits into an exact integer part plus the
+/// `>> 8` of a sum that fits `i16`; `>> 8` is a floor, so it commutes with
+/// `min`. Equal to [`yuv_redness`] for every (U, V) (exhaustive test).
+#[inline(always)]
+fn yuv_redness16(u: u8, v: u8) -> u8 {
+    let u = u as i16 - 128;
+    let v = v as i16 - 128;
+    let r_g = 2 * v + ((88 * u + 30 * v) >> 8);
+    let r_b = v - 2 * u + ((58 * u + 103 * v) >> 8);
+    r_g.min(r_b).clamp(0, 255) as u8
+}
+
+/// [`yuv_red`] in 16-bit arithmetic (359 = 256 + 103, as above).
+#[inline(always)]
+fn yuv_red16(y: u8, v: u8) -> u8 {
+    let v = v as i16 - 128;
+    (y as i16 + v + ((103 * v) >> 8)).clamp(0, 255) as u8
+}
+
+/// [`yuv_cr`] in 16-bit arithmetic.
+#[inline(always)]
+fn yuv_cr16(v: u8) -> u8 {
+    (2 * (v as i16 - 128)).clamp(0, 255) as u8
+}
+
 #[inline(always)]
 fn yuv_red(y: u8, v: u8) -> u8 {
     clamp_u8(y as i32 + ((359 * (v as i32 - 128)) >> 8))
@@ -264,35 +291,35 @@ fn score_yuv_scalar(src: &[u8], out: &mut [u8], channel: Channel, format: PixelF
     }
 }
 
-/// Packed 4:2:2 fast path: whole blocks of [`BLOCK`] pixels (`BLOCK / 2`
-/// pairs) with constant byte offsets `[Y0, U, Y1, V]`, so the compiler
-/// vectorises them (`ld4` on aarch64); the tail goes to the reference.
+/// Packed 4:2:2 fast path: whole pixel pairs with constant byte offsets
+/// `[Y0, U, Y1, V]` and 16-bit arithmetic, which the compiler vectorises
+/// (SSE2 by hand on x86-64, see `x86`); an odd last pixel goes to the
+/// reference.
 fn score_yuv<const Y0: usize, const U: usize, const Y1: usize, const V: usize>(
     src: &[u8],
     out: &mut [u8],
     channel: Channel,
     format: PixelFormat,
 ) {
+    // A plain loop over whole pairs, which the loop vectoriser turns into
+    // 16 pairs per iteration (a fixed-size block here was unrolled and
+    // scalarised instead: 10 aarch64 instructions per pixel).
     #[inline(always)]
     fn go<const Y0: usize, const U: usize, const Y1: usize, const V: usize>(
         src: &[u8],
         out: &mut [u8],
         f: impl Fn(u8, u8, u8, u8) -> (u8, u8),
     ) -> usize {
-        let mut done = 0;
-        for (o, s) in out.chunks_exact_mut(BLOCK).zip(src.chunks_exact(BLOCK * 2)) {
-            // Always a whole block (chunks_exact); the `else` is never taken.
-            let Ok(o) = <&mut [u8; BLOCK]>::try_from(o) else {
-                continue;
-            };
-            for k in 0..BLOCK / 2 {
-                let (a, b) = f(s[4 * k + Y0], s[4 * k + U], s[4 * k + Y1], s[4 * k + V]);
-                o[2 * k] = a;
-                o[2 * k + 1] = b;
-            }
-            done += BLOCK;
+        // `as_chunks`, not `chunks_exact`: the stride must be a constant
+        // for the vectoriser, and a chunk iterator keeps it in a field.
+        let (outs, _) = out.as_chunks_mut::<2>();
+        let (pairs, _) = src.as_chunks::<4>();
+        let n = outs.len().min(pairs.len());
+        for (o, p) in outs.iter_mut().zip(pairs) {
+            let (a, b) = f(p[Y0], p[U], p[Y1], p[V]);
+            *o = [a, b];
         }
-        done
+        2 * n
     }
     #[cfg(target_arch = "x86_64")]
     if matches!(channel, Channel::Luma | Channel::Redness) {
@@ -307,14 +334,14 @@ fn score_yuv<const Y0: usize, const U: usize, const Y1: usize, const V: usize>(
     }
     let done = match channel {
         Channel::Luma => go::<Y0, U, Y1, V>(src, out, |y0, _, y1, _| (y0, y1)),
-        Channel::Cr => go::<Y0, U, Y1, V>(src, out, |_, _, _, v| (yuv_cr(v), yuv_cr(v))),
+        Channel::Cr => go::<Y0, U, Y1, V>(src, out, |_, _, _, v| (yuv_cr16(v), yuv_cr16(v))),
         Channel::Redness => go::<Y0, U, Y1, V>(src, out, |_, u, _, v| {
-            let r = yuv_redness(u, v);
+            let r = yuv_redness16(u, v);
             (r, r)
         }),
-        Channel::Red => {
-            go::<Y0, U, Y1, V>(src, out, |y0, _, y1, v| (yuv_red(y0, v), yuv_red(y1, v)))
-        }
+        Channel::Red => go::<Y0, U, Y1, V>(src, out, |y0, _, y1, v| {
+            (yuv_red16(y0, v), yuv_red16(y1, v))
+        }),
     };
     score_yuv_scalar(&src[done * 2..], &mut out[done..], channel, format);
 }
@@ -513,28 +540,37 @@ mod tests {
     /// Every (U, V) pair through the block path (SSE2 on x86-64, the
     /// portable blocks elsewhere) against the pair-at-a-time reference, in
     /// both byte orders: the chroma arithmetic has no untested corner.
+    /// The 16-bit forms of the portable path are checked directly too, as
+    /// on x86-64 the SSE2 path takes luma and redness.
     #[test]
     fn yuv_block_path_matches_reference_for_every_chroma_pair() {
         for format in [PixelFormat::Yuyv, PixelFormat::Uyvy] {
             let [y0, u, y1, v] = yuv_offsets(format);
             for channel in [Channel::Red, Channel::Redness, Channel::Luma, Channel::Cr] {
-                // 8 pairs (one 16-pixel block) per row, 8192 rows.
-                let mut src = [0u8; 32];
-                for row in 0..8192u32 {
-                    for k in 0..8u32 {
-                        let uv = row * 8 + k;
+                // 16 pairs (one 32-pixel block) per row, 4096 rows.
+                let mut src = [0u8; 64];
+                for row in 0..4096u32 {
+                    for k in 0..16u32 {
+                        let uv = row * 16 + k;
                         let p = &mut src[4 * k as usize..4 * k as usize + 4];
                         p[u] = (uv >> 8) as u8;
                         p[v] = uv as u8;
                         p[y0] = (uv * 7) as u8;
                         p[y1] = (uv * 13 + 5) as u8;
                     }
-                    let (mut fast, mut slow) = ([0u8; 16], [0u8; 16]);
+                    let (mut fast, mut slow) = ([0u8; 32], [0u8; 32]);
                     score_row(format, channel, &src, &mut fast).unwrap();
                     score_yuv_scalar(&src, &mut slow, channel, format);
                     assert_eq!(fast, slow, "{format:?} {channel:?} row {row}");
                 }
             }
+        }
+        for u in 0..=255u8 {
+            for v in 0..=255u8 {
+                assert_eq!(yuv_redness16(u, v), yuv_redness(u, v), "u={u} v={v}");
+                assert_eq!(yuv_red16(u, v), yuv_red(u, v), "y={u} v={v}");
+            }
+            assert_eq!(yuv_cr16(u), yuv_cr(u), "v={u}");
         }
     }
 
