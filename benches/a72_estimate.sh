@@ -19,7 +19,9 @@
 # libc6-dev-arm64-cross, qemu-user, llvm (llvm-mca). Usage:
 #   benches/a72_estimate.sh [WxH] [rgb24|yuyv] [line|noise] [STRIPE_A STRIPE_B]
 # Environment: K (default 2), FRAMES (default 4), GHZ (1.5), IPC_REST
-# (0.5:1.2), DRAM_GBPS (2:5), KEEP=1 keeps the work folder.
+# (0.5:1.2), DRAM_GBPS (2:5), KEEP=1 keeps the work folder, RAW_DIR=DIR
+# uses DIR/*.rgb or DIR/*.yuyv (headerless frames of WxH) instead of
+# simulated ones (the scene argument then only names the run).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SIZE=${1:-640x480}
@@ -44,10 +46,16 @@ cargo build -q --release --target "$TARGET" -p laserline-benches --bin laserline
 PROBE=target/$TARGET/release/laserline-a72-probe
 TMP=$(mktemp -d)
 trap '[ -n "${KEEP:-}" ] && echo "kept $TMP" >&2 || rm -rf "$TMP"' EXIT
-target/release/laserline-frames --out "$TMP/f" --size "$SIZE" --count "$FRAMES" \
-  --scene "$SCENE" --stripe "$SA:$SB" --raw
 EXT=$FORMAT; [ "$FORMAT" = rgb24 ] && EXT=rgb
-FILES=("$TMP"/f/*."$EXT")
+if [ -n "${RAW_DIR:-}" ]; then
+  # Your own frames: headerless WxH files named *.rgb or *.yuyv.
+  FILES=("$RAW_DIR"/*."$EXT")
+  FRAMES=${#FILES[@]}
+else
+  target/release/laserline-frames --out "$TMP/f" --size "$SIZE" --count "$FRAMES" \
+    --scene "$SCENE" --stripe "$SA:$SB" --raw
+  FILES=("$TMP"/f/*."$EXT")
+fi
 THR=()
 # The automatic threshold rises above salt-and-pepper noise; fix it so that
 # the noise is labelled (the worst case).
@@ -77,4 +85,4 @@ python3 benches/a72_model.py --binary "$PROBE" --counts-k "$TMP/counts.$K" \
   --counts-2k "$TMP/counts.$((2 * K))" --k "$K" --frames "$FRAMES" \
   --stripe-bytes $((ROWS * BPR)) --mca "$MCA" --ghz "${GHZ:-1.5}" \
   --ipc-rest "${IPC_REST:-0.5:1.2}" --dram-gbps "${DRAM_GBPS:-2:5}" |
-  python3 -c "import json,sys; d=json.load(sys.stdin); d.update(size='$SIZE', format='$FORMAT', scene='$SCENE', stripe=[$SA,$SB], stripe_rows=$ROWS, frames=$FRAMES, k=$K); print(json.dumps(d, indent=1))"
+  python3 -c "import json,sys; d=json.load(sys.stdin); d.update(size='$SIZE', format='$FORMAT', scene='$SCENE', raw_dir='${RAW_DIR:-}', stripe=[$SA,$SB], stripe_rows=$ROWS, frames=$FRAMES, k=$K); print(json.dumps(d, indent=1))"

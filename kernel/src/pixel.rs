@@ -316,7 +316,12 @@ fn score_yuv<const Y0: usize, const U: usize, const Y1: usize, const V: usize>(
         let (pairs, _) = src.as_chunks::<4>();
         let n = outs.len().min(pairs.len());
         for (o, p) in outs.iter_mut().zip(pairs) {
-            let (a, b) = f(p[Y0], p[U], p[Y1], p[V]);
+            // Bytes taken from one 32-bit word, not indexed: indexed, only
+            // U and V are loaded, at stride 4, and aarch64 got a byte-by-byte
+            // gather; from the word it is `uzp` and shifts on 16-bit lanes.
+            let w = u32::from_le_bytes(*p);
+            let byte = |i: usize| (w >> (8 * i)) as u8;
+            let (a, b) = f(byte(Y0), byte(U), byte(Y1), byte(V));
             *o = [a, b];
         }
         2 * n
