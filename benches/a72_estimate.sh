@@ -21,7 +21,8 @@
 # Environment: K (default 2), FRAMES (default 4), GHZ (1.5), IPC_REST
 # (0.5:1.2), DRAM_GBPS (2:5), KEEP=1 keeps the work folder, RAW_DIR=DIR
 # uses DIR/*.rgb or DIR/*.yuyv (headerless frames of WxH) instead of
-# simulated ones (the scene argument then only names the run).
+# simulated ones (the scene argument then only names the run), PLAIN=1
+# turns the kernel's smoothing and ridge scores off (default: on, as the app).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SIZE=${1:-640x480}
@@ -60,6 +61,8 @@ THR=()
 # The automatic threshold rises above salt-and-pepper noise; fix it so that
 # the noise is labelled (the worst case).
 [ "$SCENE" = noise ] && THR=(--threshold 60)
+# PLAIN=1: no smoothing or ridge scores (the work the peers do).
+[ -n "${PLAIN:-}" ] && THR+=(--plain)
 QEMU=(qemu-aarch64 -cpu cortex-a72 -L /usr/aarch64-linux-gnu)
 ARGS=("$W" "$H" "$FORMAT" "$SA" "$SB" "${FILES[@]}")
 
@@ -85,4 +88,4 @@ python3 benches/a72_model.py --binary "$PROBE" --counts-k "$TMP/counts.$K" \
   --counts-2k "$TMP/counts.$((2 * K))" --k "$K" --frames "$FRAMES" \
   --stripe-bytes $((ROWS * BPR)) --mca "$MCA" --ghz "${GHZ:-1.5}" \
   --ipc-rest "${IPC_REST:-0.5:1.2}" --dram-gbps "${DRAM_GBPS:-2:5}" |
-  python3 -c "import json,sys; d=json.load(sys.stdin); d.update(size='$SIZE', format='$FORMAT', scene='$SCENE', raw_dir='${RAW_DIR:-}', stripe=[$SA,$SB], stripe_rows=$ROWS, frames=$FRAMES, k=$K); print(json.dumps(d, indent=1))"
+  python3 -c "import json,sys; d=json.load(sys.stdin); d.update(size='$SIZE', format='$FORMAT', scene='$SCENE', raw_dir='${RAW_DIR:-}', plain=bool('${PLAIN:-}'), stripe=[$SA,$SB], stripe_rows=$ROWS, frames=$FRAMES, k=$K); print(json.dumps(d, indent=1))"

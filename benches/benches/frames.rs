@@ -1,5 +1,7 @@
-//! Whole-frame benches: the kernel against the plain read of the same stripe
-//! bytes (the memory floor) and imageproc's connected components, for
+//! Whole-frame benches: the kernel (`kernel`: the configuration's defaults,
+//! with smoothing and ridge scores; `kernel_plain`: plain redness, the work
+//! the peers do) against the plain read of the same stripe bytes (the
+//! memory floor) and imageproc's connected components, for
 //! 320x240 to 1640x1232 frames, stripe 20 % and full height, RGB24 and
 //! YUYV, line frames and the noise worst case.
 //!
@@ -8,7 +10,7 @@
 //! `frame/<peer>/<size>_<stripe>_<format>_<scene>`.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use laserline_benches::{imageproc_peer, memscan, render, stripe_rows, Frame, Scene, SIZES};
+use laserline_benches::{imageproc_peer, memscan, plain, render, stripe_rows, Frame, Scene, SIZES};
 use laserline_kernel::{Config, Detector, PixelFormat, Span, Threshold};
 use std::hint::black_box;
 use std::time::Duration;
@@ -38,7 +40,21 @@ fn frames(c: &mut Criterion) {
                     cfg.threshold = Threshold::Auto;
                     let mut det = Box::new(BenchDetector::new(cfg).unwrap());
                     det.process_frame(&frames[0].data, stride, true).unwrap();
+                    let mut plain_det = Box::new(BenchDetector::new(plain(cfg)).unwrap());
+                    plain_det
+                        .process_frame(&frames[0].data, stride, true)
+                        .unwrap();
                     let mut k = 0usize;
+                    g.bench_function(BenchmarkId::new("kernel_plain", &id), |bch| {
+                        bch.iter(|| {
+                            k = (k + 1) % frames.len();
+                            black_box(
+                                plain_det
+                                    .process_frame(black_box(&frames[k].data), stride, false)
+                                    .unwrap(),
+                            )
+                        })
+                    });
                     g.bench_function(BenchmarkId::new("kernel", &id), |bch| {
                         bch.iter(|| {
                             k = (k + 1) % frames.len();

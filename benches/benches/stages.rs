@@ -4,6 +4,7 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use laserline_benches::{render, stripe_rows, Frame, Scene};
+use laserline_kernel::config::default_line_gap;
 use laserline_kernel::label::{AreaFilter, Connectivity, Labeler};
 use laserline_kernel::pixel::score_row;
 use laserline_kernel::runs::{extract, Run};
@@ -100,7 +101,7 @@ fn stages(c: &mut Criterion) {
                 let mut p: Box<LineProfile<W>> = Box::default();
                 g.bench_function(BenchmarkId::new("line_profile", sname), |b| {
                     b.iter(|| {
-                        p.reset(W as u16, s.top as u16);
+                        p.reset(W as u16, s.top as u16, default_line_gap(H as u16));
                         for (i, (sc, r)) in s.scores.iter().zip(&s.runs).enumerate() {
                             p.push_row((s.top + i) as u16, sc, r, T);
                         }

@@ -324,6 +324,15 @@ pub fn imageproc_peer(
     blobs
 }
 
+/// Turns off the kernel's score filters (smoothing along the row, ridge
+/// across rows), so that it labels exactly `redness > threshold`, as the
+/// peers do: the like-for-like comparison.
+pub fn plain(mut c: laserline_kernel::Config) -> laserline_kernel::Config {
+    c.smooth = 1;
+    c.ridge = 0;
+    c
+}
+
 /// Writes `frame` (RGB24) as a binary PPM.
 pub fn write_ppm(path: &std::path::Path, frame: &Frame) -> std::io::Result<()> {
     assert_eq!(frame.format, PixelFormat::Rgb24, "PPM holds RGB24");
@@ -347,6 +356,10 @@ mod tests {
         c.stripe = Span::new(stripe.0 as u16, stripe.1 as u16);
         c.threshold = Threshold::Fixed(60);
         c.min_area = 1;
+        // Plain scores (no smoothing along the row, no ridge across rows):
+        // the mask the imageproc peer labels.
+        c.smooth = 1;
+        c.ridge = 0;
         let mut d = Box::new(Det::new(c).unwrap());
         let s = d.process_frame(&f.data, f.stride(), false).unwrap();
         (d, s)

@@ -10,7 +10,7 @@
 
 use crate::frames;
 use crate::options::DetectArgs;
-use crate::replay::AppDetector;
+use crate::pipeline::{AppDetector, BandSearch, FrameRef, BAND_FRAMES};
 use anyhow::{bail, Result};
 use clap::Args;
 use laserline_kernel::PixelFormat;
@@ -109,14 +109,17 @@ pub fn run(a: BenchArgs) -> Result<ExitCode> {
         }
     }
     let band = if a.detect.stripe_is_auto() {
-        crate::replay::auto_band(&a.detect, &files)
+        // As `replay` does: the band of the first frames.
+        let mut search = BandSearch::new(&a.detect)?;
+        for (f, p) in decoded.iter().zip(&files).take(BAND_FRAMES) {
+            search.add(&FrameRef::of(f), &p.display().to_string());
+        }
+        search.finish()
     } else {
         None
     };
     let cfg = a.detect.config(key.0, key.1, key.2, band.map(|b| b.1))?;
-    let mut det = Box::new(
-        AppDetector::new(cfg).map_err(|e| anyhow::anyhow!("{}: {e}", files[0].display()))?,
-    );
+    let mut det = build(cfg).map_err(|e| anyhow::anyhow!("{}: {e}", files[0].display()))?;
     let stride = first.stride();
     let (top, bottom) = (cfg.stripe.start as usize, cfg.stripe.end as usize);
     let stripes: Vec<&[u8]> = decoded
@@ -170,6 +173,17 @@ pub fn run(a: BenchArgs) -> Result<ExitCode> {
     };
     println!("{}", serde_json::to_string(&line)?);
     Ok(ExitCode::SUCCESS)
+}
+
+/// Builds the detector on a thread with a large stack (it is large by
+/// value, and unoptimised builds construct it on the stack before boxing).
+fn build(cfg: laserline_kernel::Config) -> Result<Box<AppDetector>> {
+    std::thread::Builder::new()
+        .stack_size(64 << 20)
+        .spawn(move || AppDetector::new(cfg).map(Box::new))?
+        .join()
+        .map_err(|_| anyhow::anyhow!("building the detector panicked"))?
+        .map_err(|e| anyhow::anyhow!("{e}"))
 }
 
 /// RGB24 to packed YUYV, BT.601 full range, chroma averaged over each pixel

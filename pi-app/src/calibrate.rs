@@ -7,7 +7,7 @@
 
 use crate::frames;
 use crate::options::{parse_channel, parse_fractions, parse_threshold};
-use crate::replay::AppDetector;
+use crate::pipeline::AppDetector;
 use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand, ValueEnum};
 use laserline_kernel::range::{self, LaserSide, RangeFit, RangeSample};

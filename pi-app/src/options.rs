@@ -31,6 +31,15 @@ pub struct DetectArgs {
     /// Pixel connectivity, 4 or 8.
     #[arg(long, default_value_t = 8)]
     pub connectivity: u8,
+    /// Scores averaged over this many columns of their row before the
+    /// threshold (odd, 1..=31; 1 = off), or `auto` (about 1/64 of the width).
+    #[arg(long, default_value = "auto")]
+    pub smooth: String,
+    /// Ridge score: each score minus the higher of the scores this many rows
+    /// above and below it (0..=15; 0 = off), or `auto` (1/40 of the height).
+    /// Takes away surfaces as bright as the laser; the line stays.
+    #[arg(long, default_value = "auto")]
+    pub ridge: String,
     /// Decision rule: `steering` (the product) or `thesis` (the 2022
     /// baseline: width of line left and right of the centre).
     #[arg(long, default_value = "steering", value_parser = ["steering", "thesis"])]
@@ -74,6 +83,25 @@ pub fn parse_fractions(flag: &str, s: &str) -> Result<(f32, f32)> {
     Ok((a, b))
 }
 
+/// A frame size `WxH` (`--size`), each side 1..=4096.
+pub fn parse_size(s: &str) -> Result<(u32, u32)> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .with_context(|| format!("--size {s:?}: expected WxH, e.g. 640x480"))?;
+    let w: u32 = w
+        .trim()
+        .parse()
+        .map_err(|_| anyhow::anyhow!("--size {s:?}: width {w:?} is not a number"))?;
+    let h: u32 = h
+        .trim()
+        .parse()
+        .map_err(|_| anyhow::anyhow!("--size {s:?}: height {h:?} is not a number"))?;
+    if w == 0 || h == 0 || w > 4096 || h > 4096 {
+        bail!("--size {s:?}: width and height must be in 1..=4096");
+    }
+    Ok((w, h))
+}
+
 pub fn parse_channel(s: &str) -> Result<Channel> {
     Ok(match s {
         "red" => Channel::Red,
@@ -112,6 +140,13 @@ impl DetectArgs {
         if self.connectivity != 4 && self.connectivity != 8 {
             bail!("--connectivity {}: expected 4 or 8", self.connectivity);
         }
+        parse_auto_u8(
+            "smooth",
+            &self.smooth,
+            |k| k % 2 == 1 && k <= 31,
+            "an odd number in 1..=31",
+        )?;
+        parse_auto_u8("ridge", &self.ridge, |d| d <= 15, "0..=15")?;
         Ok(())
     }
 
@@ -151,6 +186,13 @@ impl DetectArgs {
         } else {
             Connectivity::Eight
         };
+        let odd = |k: u8| k % 2 == 1 && k <= 31;
+        if let Some(k) = parse_auto_u8("smooth", &self.smooth, odd, "an odd number in 1..=31")? {
+            c.smooth = k;
+        }
+        if let Some(d) = parse_auto_u8("ridge", &self.ridge, |d| d <= 15, "0..=15")? {
+            c.ridge = d;
+        }
         Ok(c)
     }
 }
@@ -166,6 +208,23 @@ impl DetectArgs {
             nearer_is_up: self.nearer == "up",
             ..SteeringParams::default()
         }
+    }
+}
+
+/// `auto` (`None`: the kernel's default for the frame size) or a number
+/// that `ok` accepts.
+pub fn parse_auto_u8(
+    flag: &str,
+    s: &str,
+    ok: impl Fn(u8) -> bool,
+    want: &str,
+) -> Result<Option<u8>> {
+    if s == "auto" {
+        return Ok(None);
+    }
+    match s.parse::<u8>() {
+        Ok(v) if ok(v) => Ok(Some(v)),
+        _ => bail!("--{flag} {s:?}: expected {want} or auto"),
     }
 }
 

@@ -4,10 +4,12 @@
 //! and 2K, so the difference of two counts is K kernel passes.
 //!
 //! ```text
-//! laserline-a72-probe [--threshold N] K WIDTH HEIGHT rgb24|yuyv STRIPE_A STRIPE_B FILE...
+//! laserline-a72-probe [--threshold N] [--plain] K WIDTH HEIGHT rgb24|yuyv STRIPE_A STRIPE_B FILE...
 //! ```
 //! The threshold is automatic unless `--threshold` fixes it (the noise worst
-//! case needs a fixed one: the automatic rule rises above the noise).
+//! case needs a fixed one: the automatic rule rises above the noise). The
+//! configuration is the kernel's default (smoothing and ridge scores on, as
+//! the app runs) unless `--plain` turns those filters off.
 //! Prints a checksum of the results so the work cannot be optimised away and
 //! so the native and emulated runs can be compared.
 
@@ -19,13 +21,23 @@ type Probe = Detector<2048, 1024, 2048, 1024>;
 fn run() -> Result<u64, String> {
     let mut a: Vec<String> = std::env::args().skip(1).collect();
     let mut threshold = Threshold::Auto;
-    if a.first().map(String::as_str) == Some("--threshold") {
-        let t = a.get(1).ok_or("--threshold: missing value")?;
-        threshold = Threshold::Fixed(
-            t.parse()
-                .map_err(|_| format!("--threshold {t:?}: expected 0..=255"))?,
-        );
-        a.drain(..2);
+    let mut plain = false;
+    loop {
+        match a.first().map(String::as_str) {
+            Some("--threshold") => {
+                let t = a.get(1).ok_or("--threshold: missing value")?;
+                threshold = Threshold::Fixed(
+                    t.parse()
+                        .map_err(|_| format!("--threshold {t:?}: expected 0..=255"))?,
+                );
+                a.drain(..2);
+            }
+            Some("--plain") => {
+                plain = true;
+                a.remove(0);
+            }
+            _ => break,
+        }
     }
     if a.len() < 7 {
         return Err("usage: laserline-a72-probe K WIDTH HEIGHT rgb24|yuyv A B FILE...".into());
@@ -60,6 +72,9 @@ fn run() -> Result<u64, String> {
     let mut c = Config::new(w as u16, h as u16, format);
     c.stripe = Span::from_fractions(sa, sb, h as u16).ok_or("bad stripe fractions")?;
     c.threshold = threshold;
+    if plain {
+        c = laserline_benches::plain(c);
+    }
     let mut det = Box::new(Probe::new(c).map_err(|e| e.to_string())?);
     // Prime the automatic threshold (same for K and 2K).
     det.process_frame(&frames[0], format.row_bytes(w), true)

@@ -13,7 +13,11 @@
 //! so that a noisy neighbour slows them alike:
 //! * `memscan`: a plain read of every stripe byte (the memory floor);
 //! * `kernel`: `Detector::process_frame` as a stream (threshold `auto` on
-//!   line frames, fixed 60 on the noise worst case so the noise is labelled);
+//!   line frames, fixed 60 on the noise worst case so the noise is labelled),
+//!   with plain redness scores (`smooth = 1`, `ridge = 0`): the same mask the
+//!   peers label, so the same work;
+//! * `kernel with defaults`: the same with the configuration's default
+//!   smoothing along the row and ridge across rows (what the app runs);
 //! * `imageproc`: scores, threshold image, `connected_components` (8-conn.)
 //!   and a stats pass ([`laserline_benches::imageproc_peer`]);
 //! * OpenCV (`benches/opencv_bench.py`, one thread), on the same frames
@@ -26,7 +30,7 @@
 //! Prints a Markdown table (µs per frame and ratios) and, with `--json`,
 //! one JSON object per row to FILE.
 
-use laserline_benches::{imageproc_peer, memscan, render, stripe_rows, Frame, Scene};
+use laserline_benches::{imageproc_peer, memscan, plain, render, stripe_rows, Frame, Scene};
 use laserline_kernel::pixel::score_row;
 use laserline_kernel::{Channel, Config, Detector, PixelFormat, Span, Threshold};
 use std::hint::black_box;
@@ -137,6 +141,7 @@ fn parse() -> Result<Args, String> {
 struct Times {
     memscan: f64,
     kernel: f64,
+    kernel_defaults: f64,
     imageproc: f64,
 }
 
@@ -232,9 +237,9 @@ fn run() -> ExitCode {
         })
     });
     println!(
-        "| frame | format | scene | stripe bytes | memscan µs | kernel µs | imageproc µs | OpenCV thr+CC µs | OpenCV full µs | kernel / memscan | imageproc / kernel | OpenCV thr+CC / kernel | OpenCV full / kernel |"
+        "| frame | format | scene | stripe bytes | memscan µs | kernel µs | imageproc µs | OpenCV thr+CC µs | OpenCV full µs | kernel / memscan | imageproc / kernel | OpenCV thr+CC / kernel | OpenCV full / kernel | kernel with defaults µs | defaults / memscan |"
     );
-    println!("|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    println!("|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     let mut failed = false;
     for &(w, h) in &a.sizes {
         let stripe = stripe_rows(h, a.stripe.0, a.stripe.1);
@@ -251,7 +256,13 @@ fn run() -> ExitCode {
                     Scene::Noise => Threshold::Fixed(60),
                 };
                 cfg.min_area = 1;
-                let mut det = Box::new(Kernel::new(cfg).expect("valid config"));
+                // `kernel`: the same work as the peers (plain redness, so all
+                // label the same mask); `kernel_defaults`: as the app runs,
+                // with its smoothing along the row and ridge across rows.
+                let mut full = Box::new(Kernel::new(cfg).expect("valid config"));
+                full.process_frame(&frames[0].data, stride, false)
+                    .expect("frame");
+                let mut det = Box::new(Kernel::new(plain(cfg)).expect("valid config"));
                 // Warm-up, and the threshold and blob count of each frame
                 // (as in the timed passes: a stream, primed once).
                 let mut thresholds = Vec::new();
@@ -270,6 +281,7 @@ fn run() -> ExitCode {
                 let mut t = Times {
                     memscan: f64::INFINITY,
                     kernel: f64::INFINITY,
+                    kernel_defaults: f64::INFINITY,
                     imageproc: f64::INFINITY,
                 };
                 let mut scratch = Vec::new();
@@ -287,6 +299,11 @@ fn run() -> ExitCode {
                         black_box(det.process_frame(black_box(&f.data), stride, false).ok());
                     }
                     t.kernel = t.kernel.min(ns(t0));
+                    let t0 = Instant::now();
+                    for f in &frames {
+                        black_box(full.process_frame(black_box(&f.data), stride, false).ok());
+                    }
+                    t.kernel_defaults = t.kernel_defaults.min(ns(t0));
                     // imageproc is slow: a third of the passes.
                     if pass % 3 == 0 {
                         let t0 = Instant::now();
@@ -330,7 +347,7 @@ fn run() -> ExitCode {
                     Scene::Noise => "noise",
                 };
                 println!(
-                    "| {w}x{h} | {} | {scene_name} | {bytes} | {} | {} | {} | {} | {} | {:.2} | {:.1} | {} | {} |",
+                    "| {w}x{h} | {} | {scene_name} | {bytes} | {} | {} | {} | {} | {} | {:.2} | {:.1} | {} | {} | {} | {:.2} |",
                     name(format),
                     us(t.memscan),
                     us(t.kernel),
@@ -341,12 +358,14 @@ fn run() -> ExitCode {
                     t.imageproc / t.kernel,
                     ratio(cv_cc, t.kernel),
                     ratio(cv_full, t.kernel),
+                    us(t.kernel_defaults),
+                    t.kernel_defaults / t.memscan,
                 );
                 if let Some(j) = json.as_mut() {
                     let num = |v: Option<f64>| v.map_or("null".to_string(), |v| format!("{v:.1}"));
                     let _ = writeln!(
                         j,
-                        "{{\"width\":{w},\"height\":{h},\"format\":\"{}\",\"scene\":\"{scene_name}\",\"stripe\":[{},{}],\"stripe_bytes\":{bytes},\"frames\":{},\"passes\":{},\"threshold\":{:?},\"blobs\":{:?},\"overflow\":{overflow},\"memscan_ns\":{:.1},\"kernel_ns\":{:.1},\"imageproc_ns\":{:.1},\"opencv_threshold_cc_ns\":{},\"opencv_full_ns\":{},\"opencv\":\"{cv_note}\"}}",
+                        "{{\"width\":{w},\"height\":{h},\"format\":\"{}\",\"scene\":\"{scene_name}\",\"stripe\":[{},{}],\"stripe_bytes\":{bytes},\"frames\":{},\"passes\":{},\"threshold\":{:?},\"blobs\":{:?},\"overflow\":{overflow},\"memscan_ns\":{:.1},\"kernel_ns\":{:.1},\"kernel_defaults_ns\":{:.1},\"smooth\":{},\"ridge\":{},\"imageproc_ns\":{:.1},\"opencv_threshold_cc_ns\":{},\"opencv_full_ns\":{},\"opencv\":\"{cv_note}\"}}",
                         name(format),
                         stripe.0,
                         stripe.1,
@@ -356,6 +375,9 @@ fn run() -> ExitCode {
                         blobs,
                         t.memscan,
                         t.kernel,
+                        t.kernel_defaults,
+                        cfg.smooth,
+                        cfg.ridge,
                         t.imageproc,
                         num(cv_cc),
                         num(cv_full),
