@@ -8,12 +8,19 @@
 //! | channel | score |
 //! | --- | --- |
 //! | [`Channel::Red`] | R |
-//! | [`Channel::Redness`] | R − max(G, B), saturating at 0 |
+//! | [`Channel::Redness`] | max(R − max(G, B), 2 · (R − 192)), saturating at 0 |
 //! | [`Channel::Luma`] | Y (BT.601, `(77R + 150G + 29B) >> 8` for RGB) |
 //! | [`Channel::Cr`] | 2 · (V − 128), saturating at 0 and 255 (YUV formats only) |
 //!
+//! Redness has a knee at 192: a laser bright enough to clip the sensor is
+//! white in its core (bloom fills green and blue), where R − max(G, B) is
+//! about zero. A pixel whose red is near saturation has lost its colour,
+//! so it scores by how close to saturation it is (126 at 255). A broad
+//! bright surface that clips as well is taken away by the ridge score
+//! ([`crate::ridge`]), which keeps only what is thin.
+//!
 //! For YUYV/UYVY, [`Channel::Redness`] is computed from the chroma bytes
-//! alone: with BT.601, R − G = 0.344·U' + 2.116·V' and R − B = 1.402·V' −
+//! alone (and the knee from the red it implies, below): with BT.601, R − G = 0.344·U' + 2.116·V' and R − B = 1.402·V' −
 //! 1.772·U' (U' = U − 128, V' = V − 128); Y cancels, so no RGB conversion is
 //! needed. [`Channel::Red`] for YUV is Y + 1.402·V'.
 
@@ -120,9 +127,18 @@ impl core::error::Error for PixelError {}
 #[cfg(target_arch = "x86_64")]
 mod x86;
 
+/// Where the redness knee starts (see the module documentation).
+pub const CLIP_KNEE: u8 = 192;
+
+/// `2 · (x − CLIP_KNEE)`, saturating at 0.
+#[inline(always)]
+fn clipped(x: u8) -> u8 {
+    x.saturating_sub(CLIP_KNEE).saturating_mul(2)
+}
+
 #[inline(always)]
 fn redness(r: u8, g: u8, b: u8) -> u8 {
-    r.saturating_sub(g.max(b))
+    r.saturating_sub(g.max(b)).max(clipped(r))
 }
 
 #[inline(always)]
@@ -286,7 +302,10 @@ fn score_yuv_scalar(src: &[u8], out: &mut [u8], channel: Channel, format: PixelF
     match channel {
         Channel::Luma => each!(|p| p[y0], p[y1]),
         Channel::Cr => each!(|p| yuv_cr(p[v]), yuv_cr(p[v])),
-        Channel::Redness => each!(|p| yuv_redness(p[u], p[v]), yuv_redness(p[u], p[v])),
+        Channel::Redness => each!(
+            |p| yuv_redness(p[u], p[v]).max(clipped(yuv_red(p[y0], p[v]))),
+            yuv_redness(p[u], p[v]).max(clipped(yuv_red(p[y1], p[v])))
+        ),
         Channel::Red => each!(|p| yuv_red(p[y0], p[v]), yuv_red(p[y1], p[v])),
     }
 }
@@ -340,9 +359,12 @@ fn score_yuv<const Y0: usize, const U: usize, const Y1: usize, const V: usize>(
     let done = match channel {
         Channel::Luma => go::<Y0, U, Y1, V>(src, out, |y0, _, y1, _| (y0, y1)),
         Channel::Cr => go::<Y0, U, Y1, V>(src, out, |_, _, _, v| (yuv_cr16(v), yuv_cr16(v))),
-        Channel::Redness => go::<Y0, U, Y1, V>(src, out, |_, u, _, v| {
+        Channel::Redness => go::<Y0, U, Y1, V>(src, out, |y0, u, y1, v| {
             let r = yuv_redness16(u, v);
-            (r, r)
+            (
+                r.max(clipped(yuv_red16(y0, v))),
+                r.max(clipped(yuv_red16(y1, v))),
+            )
         }),
         Channel::Red => go::<Y0, U, Y1, V>(src, out, |y0, _, y1, v| {
             (yuv_red16(y0, v), yuv_red16(y1, v))
@@ -576,6 +598,32 @@ mod tests {
                 assert_eq!(yuv_red16(u, v), yuv_red(u, v), "y={u} v={v}");
             }
             assert_eq!(yuv_cr16(u), yuv_cr(u), "v={u}");
+        }
+    }
+
+    /// Every (Y, V) pair, at a few U, through score_row against the
+    /// reference: the redness knee depends on luma and V per pixel.
+    #[test]
+    fn yuv_redness_knee_matches_reference_for_every_luma_and_chroma() {
+        for format in [PixelFormat::Yuyv, PixelFormat::Uyvy] {
+            let [y0, u, y1, v] = yuv_offsets(format);
+            for uu in [0u8, 60, 128, 200, 255] {
+                let mut src = [0u8; 64];
+                for row in 0..4096u32 {
+                    for k in 0..16u32 {
+                        let yv = row * 16 + k;
+                        let p = &mut src[4 * k as usize..4 * k as usize + 4];
+                        p[u] = uu;
+                        p[v] = (yv >> 8) as u8;
+                        p[y0] = yv as u8;
+                        p[y1] = 255 - yv as u8;
+                    }
+                    let (mut fast, mut slow) = ([0u8; 32], [0u8; 32]);
+                    score_row(format, Channel::Redness, &src, &mut fast).unwrap();
+                    score_yuv_scalar(&src, &mut slow, Channel::Redness, format);
+                    assert_eq!(fast, slow, "{format:?} u {uu} row {row}");
+                }
+            }
         }
     }
 

@@ -12,6 +12,12 @@
 //! crate forbids, even though SSE2 is part of the target. The results equal the scalar reference exactly
 //! (property tests in the parent module, and an exhaustive chroma test).
 
+use super::CLIP_KNEE;
+use safe_arch::{
+    add_i16_m128i as add16, add_i8_m128i as add8, max_i16_m128i as max16, min_i16_m128i as min16,
+    mul_i16_keep_low_m128i as mullo16, set_splat_i8_m128i as splat8, shl_imm_u32_m128i,
+    shr_imm_i16_m128i, shr_imm_u32_m128i, unpack_high_i16_m128i, unpack_low_i16_m128i,
+};
 use safe_arch::{
     bitand_m128i as and, bitandnot_m128i as andnot, bitor_m128i as or,
     cmp_gt_mask_i32_m128i as gt32, load_unaligned_m128i, m128i, max_u8_m128i as max_u8,
@@ -21,6 +27,24 @@ use safe_arch::{
     store_unaligned_m128i, sub_i16_m128i as sub16, sub_saturating_u8_m128i as subs_u8,
     unpack_high_i64_m128i, unpack_low_i8_m128i,
 };
+
+/// The high 16 bits of each 32-bit lane, moved down.
+#[inline(always)]
+fn srl32(x: m128i) -> m128i {
+    shr_imm_u32_m128i::<16>(x)
+}
+
+/// The low 16 bits of each 32-bit lane, moved up.
+#[inline(always)]
+fn shl32(x: m128i) -> m128i {
+    shl_imm_u32_m128i::<16>(x)
+}
+
+/// Arithmetic `>> 8` of 16-bit lanes.
+#[inline(always)]
+fn sra16(x: m128i) -> m128i {
+    shr_imm_i16_m128i::<8>(x)
+}
 
 #[inline(always)]
 fn load(b: &[u8]) -> m128i {
@@ -84,7 +108,10 @@ pub(super) fn rgb3<const RI: usize, const GI: usize, const BI: usize>(
         };
         let c = deinterleave3(s);
         let v = if redness {
-            subs_u8(c[RI], max_u8(c[GI], c[BI]))
+            // max(R − max(G, B), 2 · (R − 192)), both saturating (the
+            // doubled part is at most 126: no overflow).
+            let knee = subs_u8(c[RI], splat8(CLIP_KNEE as i8));
+            max_u8(subs_u8(c[RI], max_u8(c[GI], c[BI])), add8(knee, knee))
         } else {
             c[RI]
         };
@@ -127,11 +154,29 @@ pub(super) fn yuv422<const UYVY: bool>(src: &[u8], out: &mut [u8], redness: bool
                 let m = or(and(gt, rb), andnot(gt, rg));
                 sra32::<8>(m)
             };
-            // |min >> 8| < 400 fits i16; packus clamps to 0..=255 as
-            // `clamp_u8` does. One score per pair, then doubled.
-            let pairs = pack_i16(red(chroma[0]), red(chroma[1]));
-            let bytes = pack_u8(pairs, pairs);
-            lo8(bytes, bytes)
+            // |min >> 8| < 400 fits i16. One score per pair, clamped to
+            // 0..=255 as `clamp_u8` does, then one per pixel.
+            let zero = splat16(0);
+            let top = splat16(255);
+            let clamp = |x: m128i| min16(max16(x, zero), top);
+            let pairs = clamp(pack_i16(red(chroma[0]), red(chroma[1])));
+            let per_px = [
+                unpack_low_i16_m128i(pairs, pairs),
+                unpack_high_i16_m128i(pairs, pairs),
+            ];
+            // The knee: 2 · (R − 192) with R = clamp(Y + V' + (103·V' >> 8))
+            // (`yuv_red16`), V' per pixel from its pair.
+            let knee = |lum: m128i, uv: m128i| {
+                let vv = srl32(uv);
+                let v_px = sub16(or(vv, shl32(vv)), k);
+                let r = clamp(add16(add16(lum, v_px), sra16(mullo16(v_px, splat16(103)))));
+                let d = max16(sub16(r, splat16(CLIP_KNEE as i16)), zero);
+                add16(d, d)
+            };
+            pack_u8(
+                max16(per_px[0], knee(lum[0], chroma[0])),
+                max16(per_px[1], knee(lum[1], chroma[1])),
+            )
         } else {
             pack_u8(lum[0], lum[1])
         };
