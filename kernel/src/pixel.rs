@@ -124,6 +124,9 @@ impl core::fmt::Display for PixelError {
 
 impl core::error::Error for PixelError {}
 
+#[cfg(target_arch = "x86_64")]
+mod x86;
+
 /// Where the redness knee starts (see the module documentation).
 pub const CLIP_KNEE: u8 = 192;
 
@@ -158,6 +161,33 @@ fn yuv_redness(u: u8, v: u8) -> u8 {
     clamp_u8(r_g.min(r_b) >> 8)
 }
 
+/// [`yuv_redness`] in 16-bit arithmetic for the vectorised path (8 lanes
+/// per 128-bit register instead of 4). With 542 = 512 + 30, 359 = 256 + 103 and
+/// −454 = −512 + 58, each `>> 8` splits into an exact integer part plus the
+/// `>> 8` of a sum that fits `i16`; `>> 8` is a floor, so it commutes with
+/// `min`. Equal to [`yuv_redness`] for every (U, V) (exhaustive test).
+#[inline(always)]
+fn yuv_redness16(u: u8, v: u8) -> u8 {
+    let u = u as i16 - 128;
+    let v = v as i16 - 128;
+    let r_g = 2 * v + ((88 * u + 30 * v) >> 8);
+    let r_b = v - 2 * u + ((58 * u + 103 * v) >> 8);
+    r_g.min(r_b).clamp(0, 255) as u8
+}
+
+/// [`yuv_red`] in 16-bit arithmetic (359 = 256 + 103, as above).
+#[inline(always)]
+fn yuv_red16(y: u8, v: u8) -> u8 {
+    let v = v as i16 - 128;
+    (y as i16 + v + ((103 * v) >> 8)).clamp(0, 255) as u8
+}
+
+/// [`yuv_cr`] in 16-bit arithmetic.
+#[inline(always)]
+fn yuv_cr16(v: u8) -> u8 {
+    (2 * (v as i16 - 128)).clamp(0, 255) as u8
+}
+
 #[inline(always)]
 fn yuv_red(y: u8, v: u8) -> u8 {
     clamp_u8(y as i32 + ((359 * (v as i32 - 128)) >> 8))
@@ -178,29 +208,71 @@ fn rgb_score(channel: Channel, r: u8, g: u8, b: u8) -> u8 {
     }
 }
 
-fn score_rgb<const N: usize>(
+/// Scores packed RGB-like pixels of `N` bytes with red, green and blue at
+/// byte offsets `RI`, `GI`, `BI` (constants, so every index is known at
+/// compile time). Monomorphised per channel so no loop holds a match.
+fn score_rgb<const N: usize, const RI: usize, const GI: usize, const BI: usize>(
     src: &[u8],
     out: &mut [u8],
     channel: Channel,
-    [ri, gi, bi]: [usize; 3],
 ) {
-    // Monomorphised per channel so the inner loop has no match.
-    fn go<const N: usize>(
-        src: &[u8],
-        out: &mut [u8],
-        idx: [usize; 3],
-        f: impl Fn(u8, u8, u8) -> u8,
-    ) {
-        for (o, px) in out.iter_mut().zip(src.chunks_exact(N)) {
-            *o = f(px[idx[0]], px[idx[1]], px[idx[2]]);
+    #[cfg(target_arch = "x86_64")]
+    if N == 3 && matches!(channel, Channel::Red | Channel::Redness) {
+        let redness_ch = channel == Channel::Redness;
+        let done = x86::rgb3::<RI, GI, BI>(src, out, redness_ch);
+        let (src, out) = (&src[done * N..], &mut out[done..]);
+        if redness_ch {
+            score_rgb_scalar::<N, RI, GI, BI>(src, out, redness);
+        } else {
+            score_rgb_scalar::<N, RI, GI, BI>(src, out, |r, _, _| r);
+        }
+        return;
+    }
+    match channel {
+        Channel::Red => blocks::<N, RI, GI, BI>(src, out, |r, _, _| r),
+        Channel::Redness => blocks::<N, RI, GI, BI>(src, out, redness),
+        Channel::Luma => blocks::<N, RI, GI, BI>(src, out, luma),
+        Channel::Cr => blocks::<N, RI, GI, BI>(src, out, |r, g, b| rgb_score(Channel::Cr, r, g, b)),
+    }
+}
+
+/// Pixels scored per block by the fast path.
+const BLOCK: usize = 16;
+
+/// The fast path: whole blocks of [`BLOCK`] pixels as fixed-size arrays with
+/// constant offsets, which the compiler turns into vector code (on aarch64
+/// `ld3`/`ld4` de-interleaving loads, lane-wise `umax` and `uqsub`), then the
+/// tail by [`score_rgb_scalar`].
+#[inline(always)]
+fn blocks<const N: usize, const RI: usize, const GI: usize, const BI: usize>(
+    src: &[u8],
+    out: &mut [u8],
+    f: impl Fn(u8, u8, u8) -> u8 + Copy,
+) {
+    let mut o_blocks = out.chunks_exact_mut(BLOCK);
+    let mut s_blocks = src.chunks_exact(BLOCK * N);
+    for (o, s) in (&mut o_blocks).zip(&mut s_blocks) {
+        // Always a whole block (chunks_exact); the `else` is never taken.
+        let Ok(o) = <&mut [u8; BLOCK]>::try_from(o) else {
+            continue;
+        };
+        for (k, o) in o.iter_mut().enumerate() {
+            *o = f(s[N * k + RI], s[N * k + GI], s[N * k + BI]);
         }
     }
-    let idx = [ri, gi, bi];
-    match channel {
-        Channel::Red => go::<N>(src, out, idx, |r, _, _| r),
-        Channel::Redness => go::<N>(src, out, idx, redness),
-        Channel::Luma => go::<N>(src, out, idx, luma),
-        Channel::Cr => go::<N>(src, out, idx, |r, g, b| rgb_score(Channel::Cr, r, g, b)),
+    score_rgb_scalar::<N, RI, GI, BI>(s_blocks.remainder(), o_blocks.into_remainder(), f);
+}
+
+/// The reference: one pixel at a time. The fast path must match it exactly
+/// (property test below).
+#[inline(always)]
+fn score_rgb_scalar<const N: usize, const RI: usize, const GI: usize, const BI: usize>(
+    src: &[u8],
+    out: &mut [u8],
+    f: impl Fn(u8, u8, u8) -> u8,
+) {
+    for (o, px) in out.iter_mut().zip(src.chunks_exact(N)) {
+        *o = f(px[RI], px[GI], px[BI]);
     }
 }
 
@@ -212,7 +284,9 @@ const fn yuv_offsets(format: PixelFormat) -> [usize; 4] {
     }
 }
 
-fn score_yuv(src: &[u8], out: &mut [u8], channel: Channel, format: PixelFormat) {
+/// The reference for packed 4:2:2: one pixel pair at a time (the last pair
+/// of an odd width writes one pixel). The fast path must match it exactly.
+fn score_yuv_scalar(src: &[u8], out: &mut [u8], channel: Channel, format: PixelFormat) {
     let [y0, u, y1, v] = yuv_offsets(format);
     let mut pairs = out.chunks_mut(2).zip(src.chunks_exact(4));
     macro_rules! each {
@@ -234,6 +308,69 @@ fn score_yuv(src: &[u8], out: &mut [u8], channel: Channel, format: PixelFormat) 
         ),
         Channel::Red => each!(|p| yuv_red(p[y0], p[v]), yuv_red(p[y1], p[v])),
     }
+}
+
+/// Packed 4:2:2 fast path: whole pixel pairs with constant byte offsets
+/// `[Y0, U, Y1, V]` and 16-bit arithmetic, which the compiler vectorises
+/// (SSE2 by hand on x86-64, see `x86`); an odd last pixel goes to the
+/// reference.
+fn score_yuv<const Y0: usize, const U: usize, const Y1: usize, const V: usize>(
+    src: &[u8],
+    out: &mut [u8],
+    channel: Channel,
+    format: PixelFormat,
+) {
+    // A plain loop over whole pairs, which the loop vectoriser turns into
+    // 16 pairs per iteration (a fixed-size block here was unrolled and
+    // scalarised instead: 10 aarch64 instructions per pixel).
+    #[inline(always)]
+    fn go<const Y0: usize, const U: usize, const Y1: usize, const V: usize>(
+        src: &[u8],
+        out: &mut [u8],
+        f: impl Fn(u8, u8, u8, u8) -> (u8, u8),
+    ) -> usize {
+        // `as_chunks`, not `chunks_exact`: the stride must be a constant
+        // for the vectoriser, and a chunk iterator keeps it in a field.
+        let (outs, _) = out.as_chunks_mut::<2>();
+        let (pairs, _) = src.as_chunks::<4>();
+        let n = outs.len().min(pairs.len());
+        for (o, p) in outs.iter_mut().zip(pairs) {
+            // Bytes taken from one 32-bit word, not indexed: indexed, only
+            // U and V are loaded, at stride 4, and aarch64 got a byte-by-byte
+            // gather; from the word it is `uzp` and shifts on 16-bit lanes.
+            let w = u32::from_le_bytes(*p);
+            let byte = |i: usize| (w >> (8 * i)) as u8;
+            let (a, b) = f(byte(Y0), byte(U), byte(Y1), byte(V));
+            *o = [a, b];
+        }
+        2 * n
+    }
+    #[cfg(target_arch = "x86_64")]
+    if matches!(channel, Channel::Luma | Channel::Redness) {
+        let redness_ch = channel == Channel::Redness;
+        let done = if U == 0 {
+            x86::yuv422::<true>(src, out, redness_ch)
+        } else {
+            x86::yuv422::<false>(src, out, redness_ch)
+        };
+        score_yuv_scalar(&src[done * 2..], &mut out[done..], channel, format);
+        return;
+    }
+    let done = match channel {
+        Channel::Luma => go::<Y0, U, Y1, V>(src, out, |y0, _, y1, _| (y0, y1)),
+        Channel::Cr => go::<Y0, U, Y1, V>(src, out, |_, _, _, v| (yuv_cr16(v), yuv_cr16(v))),
+        Channel::Redness => go::<Y0, U, Y1, V>(src, out, |y0, u, y1, v| {
+            let r = yuv_redness16(u, v);
+            (
+                r.max(clipped(yuv_red16(y0, v))),
+                r.max(clipped(yuv_red16(y1, v))),
+            )
+        }),
+        Channel::Red => go::<Y0, U, Y1, V>(src, out, |y0, _, y1, v| {
+            (yuv_red16(y0, v), yuv_red16(y1, v))
+        }),
+    };
+    score_yuv_scalar(&src[done * 2..], &mut out[done..], channel, format);
 }
 
 /// Scores the first `out.len()` pixels of `src` into `out`.
@@ -259,11 +396,12 @@ pub fn score_row(
     let src = &src[..needed];
     match format {
         PixelFormat::Gray8 => out.copy_from_slice(src),
-        PixelFormat::Rgb24 => score_rgb::<3>(src, out, channel, [0, 1, 2]),
-        PixelFormat::Bgr24 => score_rgb::<3>(src, out, channel, [2, 1, 0]),
-        PixelFormat::Rgba32 => score_rgb::<4>(src, out, channel, [0, 1, 2]),
-        PixelFormat::Bgra32 => score_rgb::<4>(src, out, channel, [2, 1, 0]),
-        PixelFormat::Yuyv | PixelFormat::Uyvy => score_yuv(src, out, channel, format),
+        PixelFormat::Rgb24 => score_rgb::<3, 0, 1, 2>(src, out, channel),
+        PixelFormat::Bgr24 => score_rgb::<3, 2, 1, 0>(src, out, channel),
+        PixelFormat::Rgba32 => score_rgb::<4, 0, 1, 2>(src, out, channel),
+        PixelFormat::Bgra32 => score_rgb::<4, 2, 1, 0>(src, out, channel),
+        PixelFormat::Yuyv => score_yuv::<0, 1, 2, 3>(src, out, channel, format),
+        PixelFormat::Uyvy => score_yuv::<1, 0, 3, 2>(src, out, channel, format),
     }
     Ok(())
 }
@@ -365,6 +503,149 @@ mod tests {
             );
             let red = yuv_red(y, v) as f32;
             assert!((red - r).abs() <= 4.0);
+        }
+    }
+
+    extern crate std;
+    use proptest::prelude::*;
+    use std::vec::Vec;
+
+    /// Every RGB-like format and channel through the block fast path against
+    /// the one-pixel-at-a-time reference, for rows of every length (whole
+    /// blocks, tails and both).
+    fn reference(format: PixelFormat, channel: Channel, src: &[u8], out: &mut [u8]) {
+        let (n, [r, g, b]) = match format {
+            PixelFormat::Rgb24 => (3, [0, 1, 2]),
+            PixelFormat::Bgr24 => (3, [2, 1, 0]),
+            PixelFormat::Rgba32 => (4, [0, 1, 2]),
+            PixelFormat::Bgra32 => (4, [2, 1, 0]),
+            _ => unreachable!(),
+        };
+        for (o, px) in out.iter_mut().zip(src.chunks_exact(n)) {
+            *o = rgb_score(channel, px[r], px[g], px[b]);
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn block_path_matches_scalar_reference(
+            bytes in proptest::collection::vec(any::<u8>(), 0..400),
+            fmt in 0usize..4,
+            ch in 0usize..3,
+        ) {
+            let format = [PixelFormat::Rgb24, PixelFormat::Bgr24, PixelFormat::Rgba32, PixelFormat::Bgra32][fmt];
+            let channel = [Channel::Red, Channel::Redness, Channel::Luma][ch];
+            let w = bytes.len() / format.row_bytes(1);
+            let mut fast = Vec::from_iter(core::iter::repeat_n(0u8, w));
+            let mut slow = fast.clone();
+            score_row(format, channel, &bytes, &mut fast).unwrap();
+            reference(format, channel, &bytes, &mut slow);
+            prop_assert_eq!(fast, slow);
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn yuv_block_path_matches_scalar_reference(
+            bytes in proptest::collection::vec(any::<u8>(), 0..400),
+            w_cut in 0usize..2,
+            uyvy in any::<bool>(),
+            ch in 0usize..4,
+        ) {
+            let format = if uyvy { PixelFormat::Uyvy } else { PixelFormat::Yuyv };
+            let channel = [Channel::Red, Channel::Redness, Channel::Luma, Channel::Cr][ch];
+            // Even and odd widths (an odd width uses half of the last pair).
+            let w = ((bytes.len() / 4) * 2).saturating_sub(w_cut);
+            let mut fast = Vec::from_iter(core::iter::repeat_n(0u8, w));
+            let mut slow = fast.clone();
+            score_row(format, channel, &bytes, &mut fast).unwrap();
+            score_yuv_scalar(&bytes[..format.row_bytes(w)], &mut slow, channel, format);
+            prop_assert_eq!(fast, slow);
+        }
+    }
+
+    /// Every (U, V) pair through the block path (SSE2 on x86-64, the
+    /// portable blocks elsewhere) against the pair-at-a-time reference, in
+    /// both byte orders: the chroma arithmetic has no untested corner.
+    /// The 16-bit forms of the portable path are checked directly too, as
+    /// on x86-64 the SSE2 path takes luma and redness.
+    #[test]
+    fn yuv_block_path_matches_reference_for_every_chroma_pair() {
+        for format in [PixelFormat::Yuyv, PixelFormat::Uyvy] {
+            let [y0, u, y1, v] = yuv_offsets(format);
+            for channel in [Channel::Red, Channel::Redness, Channel::Luma, Channel::Cr] {
+                // 16 pairs (one 32-pixel block) per row, 4096 rows.
+                let mut src = [0u8; 64];
+                for row in 0..4096u32 {
+                    for k in 0..16u32 {
+                        let uv = row * 16 + k;
+                        let p = &mut src[4 * k as usize..4 * k as usize + 4];
+                        p[u] = (uv >> 8) as u8;
+                        p[v] = uv as u8;
+                        p[y0] = (uv * 7) as u8;
+                        p[y1] = (uv * 13 + 5) as u8;
+                    }
+                    let (mut fast, mut slow) = ([0u8; 32], [0u8; 32]);
+                    score_row(format, channel, &src, &mut fast).unwrap();
+                    score_yuv_scalar(&src, &mut slow, channel, format);
+                    assert_eq!(fast, slow, "{format:?} {channel:?} row {row}");
+                }
+            }
+        }
+        for u in 0..=255u8 {
+            for v in 0..=255u8 {
+                assert_eq!(yuv_redness16(u, v), yuv_redness(u, v), "u={u} v={v}");
+                assert_eq!(yuv_red16(u, v), yuv_red(u, v), "y={u} v={v}");
+            }
+            assert_eq!(yuv_cr16(u), yuv_cr(u), "v={u}");
+        }
+    }
+
+    /// Every (Y, V) pair, at a few U, through score_row against the
+    /// reference: the redness knee depends on luma and V per pixel.
+    #[test]
+    fn yuv_redness_knee_matches_reference_for_every_luma_and_chroma() {
+        for format in [PixelFormat::Yuyv, PixelFormat::Uyvy] {
+            let [y0, u, y1, v] = yuv_offsets(format);
+            for uu in [0u8, 60, 128, 200, 255] {
+                let mut src = [0u8; 64];
+                for row in 0..4096u32 {
+                    for k in 0..16u32 {
+                        let yv = row * 16 + k;
+                        let p = &mut src[4 * k as usize..4 * k as usize + 4];
+                        p[u] = uu;
+                        p[v] = (yv >> 8) as u8;
+                        p[y0] = yv as u8;
+                        p[y1] = 255 - yv as u8;
+                    }
+                    let (mut fast, mut slow) = ([0u8; 32], [0u8; 32]);
+                    score_row(format, Channel::Redness, &src, &mut fast).unwrap();
+                    score_yuv_scalar(&src, &mut slow, Channel::Redness, format);
+                    assert_eq!(fast, slow, "{format:?} u {uu} row {row}");
+                }
+            }
+        }
+    }
+
+    /// RGB24/BGR24 red and redness over many 16-pixel blocks of every byte
+    /// value in every position (the SSE2 de-interleave on x86-64).
+    #[test]
+    fn rgb_block_path_matches_reference_for_every_byte_position() {
+        let mut src = [0u8; 48 * 4 + 7];
+        for seed in 0..=255u32 {
+            for (i, b) in src.iter_mut().enumerate() {
+                *b = (seed.wrapping_mul(31).wrapping_add(i as u32 * 97) ^ (i as u32 >> 2)) as u8;
+            }
+            let w = src.len() / 3;
+            for format in [PixelFormat::Rgb24, PixelFormat::Bgr24] {
+                for channel in [Channel::Red, Channel::Redness, Channel::Luma] {
+                    let mut fast = std::vec![0u8; w];
+                    let mut slow = fast.clone();
+                    score_row(format, channel, &src, &mut fast).unwrap();
+                    reference(format, channel, &src, &mut slow);
+                    assert_eq!(fast, slow, "{format:?} {channel:?} seed {seed}");
+                }
+            }
         }
     }
 

@@ -3,6 +3,7 @@
 //! Parsing, I/O and hardware only; every decision is made by the kernel.
 
 mod annotate;
+mod bench;
 mod calibrate;
 mod capture;
 mod gpio;
@@ -39,6 +40,9 @@ enum Command {
     /// Fit the range model to a calibration record, or find the stripe on
     /// clear-floor frames.
     Calibrate(calibrate::CalibrateArgs),
+    /// Time the kernel on image files against a plain read of the same
+    /// stripe bytes; prints one JSON object.
+    Bench(bench::BenchArgs),
 }
 
 fn main() -> ExitCode {
@@ -67,6 +71,7 @@ fn main() -> ExitCode {
             capture::list_devices(&mut std::io::stdout().lock()).map(|_| ExitCode::SUCCESS)
         }
         Command::Calibrate(a) => calibrate::run(a),
+        Command::Bench(a) => bench::run(a),
     };
     match result {
         Ok(code) => code,
