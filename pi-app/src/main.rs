@@ -42,7 +42,7 @@ enum Command {
     Calibrate(calibrate::CalibrateArgs),
     /// Time the kernel on image files against a plain read of the same
     /// stripe bytes; prints one JSON object.
-    Bench(bench::BenchArgs),
+    Bench(Box<bench::BenchArgs>),
 }
 
 fn main() -> ExitCode {
@@ -71,7 +71,7 @@ fn main() -> ExitCode {
             capture::list_devices(&mut std::io::stdout().lock()).map(|_| ExitCode::SUCCESS)
         }
         Command::Calibrate(a) => calibrate::run(a),
-        Command::Bench(a) => bench::run(a),
+        Command::Bench(a) => bench::run(*a),
     };
     match result {
         Ok(code) => code,

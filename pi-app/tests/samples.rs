@@ -13,7 +13,14 @@ fn the_readme_command_on_the_samples() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
     let samples = root.join("samples");
     let out = Command::new(env!("CARGO_BIN_EXE_laserline"))
-        .args(["replay", "--nearer", "down", "--stripe", "0.74:0.86", "--floor"])
+        .args([
+            "replay",
+            "--nearer",
+            "down",
+            "--stripe",
+            "0.74:0.86",
+            "--floor",
+        ])
         .arg(samples.join("floor.json"))
         .arg(&samples)
         .output()
