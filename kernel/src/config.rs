@@ -200,7 +200,7 @@ pub const fn default_line_gap(height: u16) -> u16 {
 }
 
 /// The default [`Config::smooth`] for frames `width` columns wide: about
-/// 1/128 of the width, odd, in `1..=31` (5 at 640, 3 at 320, 13 at 1640),
+/// 1/64 of the width, odd, in `1..=31` (11 at 640, 5 at 320, 25 at 1640),
 /// so that the smoothing spans the same stretch of floor at any resolution.
 pub const fn default_smooth(width: u16) -> u8 {
     let k = width / 64;
