@@ -24,9 +24,9 @@
 //! steering may find the line there, on the floor, under something
 //! brighter.
 //!
-//! Memory: 64 bytes per column (the open segment and the best one). The
-//! row-weighted sums are 64-bit: Σ score·row of a column reaches 2³² once a
-//! stripe is about 5800 rows tall (found by fuzzing).
+//! Memory: 40 bytes per column (the open segment, the best one and the
+//! runner-up). The row-weighted sums are 64-bit: Σ score·row of a column
+//! reaches 2³² once a stripe is about 5800 rows tall (found by fuzzing).
 
 use crate::runs::Run;
 
