@@ -176,7 +176,8 @@ impl<const W: usize, const H: usize> BandFinder<W, H> {
         let (lo, hi) = (q(0.02), q(0.98));
         let m = libm::ceilf(margin.max(0.0) * self.height as f32) as usize;
         let top = lo.saturating_sub(m);
-        let bottom = (hi + 1 + m).min(h);
+        // An infinite margin saturates to the whole frame (no overflow).
+        let bottom = hi.saturating_add(1).saturating_add(m).min(h);
         Ok(Span::new(top as u16, bottom as u16))
     }
 }
@@ -208,6 +209,9 @@ mod tests {
         let band = b.band(0.0).unwrap();
         assert_eq!(band, Span::new(30, 32), "{band:?}");
         assert_eq!(b.band(0.1).unwrap(), Span::new(25, 37));
+        // Found by the frame_bytes fuzz target: `hi + 1 + m` overflowed.
+        assert_eq!(b.band(f32::INFINITY).unwrap(), Span::new(0, H as u16));
+        assert_eq!(b.band(f32::MAX).unwrap(), Span::new(0, H as u16));
     }
 
     #[test]
