@@ -7,22 +7,56 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$PWD
-step() { printf '\n=== %s (%s)\n' "$1" "$(date +%T)"; }
+# Each step's wall time, for the summary at the end.
+times=()
+step() {
+  [ -z "${step_name:-}" ] || times+=("$(printf '%5d s  %s' $((SECONDS - step_start)) "$step_name")")
+  step_name=$1 step_start=$SECONDS
+  printf '\n=== %s (%s)\n' "$1" "$(date +%T)"
+}
 
 step "setup"
+# Root on CI; elsewhere apt-get goes through sudo.
+sudo=()
+[ "$(id -u)" = 0 ] || sudo=(sudo)
 need_apt=()
-for pkg in libclang-dev gcc-aarch64-linux-gnu libc6-dev-arm64-cross qemu-user; do
+# gcc/g++: the host linker and libFuzzer (the fuzz step); libclang-dev: v4l's
+# bindgen; the aarch64 linker, its libc and qemu-user: aarch64-replay.sh.
+for pkg in gcc g++ libc6-dev libclang-dev gcc-aarch64-linux-gnu libc6-dev-arm64-cross qemu-user; do
   dpkg -s "$pkg" >/dev/null 2>&1 || need_apt+=("$pkg")
 done
+# The OpenCV oracle's Python: cv2 from PyPI, so pip (python3-pip) when missing.
+need_pip=
+if ! python3 -c 'import cv2, numpy' 2>/dev/null; then
+  need_pip=1
+  python3 -m pip --version >/dev/null 2>&1 || need_apt+=(python3-pip)
+fi
 if [ ${#need_apt[@]} -gt 0 ]; then
   echo "installing ${need_apt[*]}"
-  apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${need_apt[@]}" >/dev/null
+  "${sudo[@]}" apt-get update -qq
+  "${sudo[@]}" env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${need_apt[@]}" >/dev/null
 fi
 rustup target add thumbv7em-none-eabihf thumbv6m-none-eabi aarch64-unknown-linux-gnu >/dev/null 2>&1 \
   || rustup target add thumbv7em-none-eabihf thumbv6m-none-eabi aarch64-unknown-linux-gnu
-rustup component list --installed | grep -q clippy || rustup component add clippy rustfmt
-python3 -c 'import cv2, numpy' 2>/dev/null || python3 -m pip install -q opencv-python-headless numpy
+for c in clippy rustfmt; do
+  rustup component list --installed | grep -q "^$c" || rustup component add "$c"
+done
+if [ -n "$need_pip" ]; then
+  # Debian's own python3 is "externally managed" (PEP 668): pip refuses to
+  # install beside apt's packages unless told to; on a CI machine that is
+  # what we want. Older pips ignore the variable.
+  PIP_BREAK_SYSTEM_PACKAGES=1 PIP_ROOT_USER_ACTION=ignore \
+    python3 -m pip install -q opencv-python-headless numpy
+  python3 -c 'import cv2, numpy'
+fi
+# The real photographs live beside the checkout (../shared), never in it.
+shared=${LASERLINE_SHARED:-$root/../shared}
+if [ ! -d "$shared/data/real" ]; then
+  echo "ci/test.sh: no real photographs at $shared/data/real: put the shared folder beside the checkout or set LASERLINE_SHARED" >&2
+  exit 1
+fi
+LASERLINE_SHARED=$(cd "$shared" && pwd)
+export LASERLINE_SHARED
 
 step "fmt"
 cargo fmt --all -- --check
@@ -57,3 +91,4 @@ for extra in ci/extra.d/*.sh; do
 done
 
 step "done"
+printf '%s\n' "${times[@]}" "$(printf '%5d s  total' "$SECONDS")"
