@@ -2,8 +2,9 @@
 # Every test of laserline, from a fresh Debian machine with the Rust
 # toolchain: installs what is missing (apt packages, rustup targets, Python
 # packages), then runs unit/property/simulator/real-photo tests, the OpenCV
-# oracle, no_std builds, clippy, fmt, a short fuzz run, the aarch64 build
-# under qemu and the vivid VM tests. Stops at the first failure.
+# oracle, no_std builds, clippy, fmt, a benchmark smoke run, a short fuzz
+# run, the aarch64 build under qemu and the vivid VM tests (ci/extra.d/).
+# Stops at the first failure.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$PWD
