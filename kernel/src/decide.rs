@@ -305,9 +305,13 @@ enum Class {
 ///    (possibly tilted). It is found in every frame by a deterministic
 ///    consensus fit over pairs of points; among lines that explain at least
 ///    half as many columns as the best, the *farthest* wins, because
-///    obstacles only ever bring the line nearer. With a prior (calibration)
-///    the fit is restricted to lines near it.
-/// 3. **Columns** are floor (within the tolerance of the floor line),
+///    obstacles only ever bring the line nearer. With a calibrated floor
+///    ([`Steering::set_prior`]) the floor is that shape moved by a straight
+///    correction within the band (pitch in the middle, roll at the ends):
+///    the best-supported one, unless a farther one closer to the
+///    calibration has support of its own (the floor beside a wide box).
+/// 3. **Columns** are floor (within the tolerance of the floor line, or
+///    with the column's runner-up segment on it, at least half as bright),
 ///    obstacle (nearer), hole (farther) or missing (hole: never driven into).
 /// 4. **Gaps** are stretches of non-floor columns wider than `min_gap`.
 /// 5. **The corridor** is blocked when its gap columns exceed the tolerance.
