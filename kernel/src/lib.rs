@@ -5,19 +5,24 @@
 //! through five small stages, each in its own module.
 //!
 //! ```text
-//! row bytes ─► pixel::score_row ─► runs::extract ─► label::Labeler ─► blobs
-//!                (laser-ness)       ([start,end))    (union-find,      (OpenCV
-//!                                         │           stats per run)    stats)
-//!                                         └────────► line::LineProfile ─► decide
+//! row bytes ─► pixel::score_row ─► smooth ─► ridge ─► runs::extract ─► label::Labeler ─► blobs
+//!                (laser-ness)      (along   (minus the   ([start,end))    (union-find,      (OpenCV
+//!                                   the row) rows ±d)          │           stats per run)    stats)
+//!                                                              └────────► line::LineProfile ─► decide
 //! ```
 //!
 //! * [`pixel`] turns a row (grey, RGB/BGR, RGBA/BGRA, YUYV/UYVY) into one
 //!   score byte per pixel: red, redness (R − max(G, B)), luma, or Cr.
+//! * [`smooth`] averages each score along its row (the line is horizontal,
+//!   noise is not); [`ridge`] subtracts the higher of the scores `d` rows
+//!   above and below (a thin line stays, a red surface or a step goes),
+//!   streamed through a ring of rows, each row emitted `d` rows late.
 //! * [`runs`] cuts the scores above the threshold into `[start, end)` runs.
 //! * [`label`] joins runs with the row above in a single pass (4- or
 //!   8-connected) and keeps area, bounding box and centroid sums per blob;
 //!   no label image is written and finished blobs leave at once.
-//! * [`line`] keeps, per column, the sub-pixel row and strength of the line.
+//! * [`line`](mod@line) keeps, per column, the sub-pixel row and strength of
+//!   the line (the brightest segment, and the runner-up).
 //! * [`smooth`] averages the scores along the row (the line is horizontal,
 //!   noise is not); [`ridge`] scores a pixel against the rows `d` above and
 //!   below it, so that surfaces fade and a thin line stays.
