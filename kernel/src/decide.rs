@@ -896,6 +896,21 @@ fn refine_straight(
 
 /// The least-squares quadratic through `rows` (no bound on its bow).
 fn fit_quadratic(width: u16, rows: impl Fn(u16) -> Option<f32>) -> Option<FloorLine> {
+    let (m, v, n, h) = quadratic_sums(width, rows);
+    if n < 3 {
+        return None;
+    }
+    let [p0, p1, p2] = solve3(m, v)?;
+    Some(from_unit(p0, p1, p2, h))
+}
+
+/// The normal equations of a least-squares quadratic through the finite
+/// `rows(x)`, in `u = (x − h)/h ∈ [−1, 1]` for conditioning: the matrix,
+/// the right-hand side, the number of points and `h`.
+fn quadratic_sums(
+    width: u16,
+    rows: impl Fn(u16) -> Option<f32>,
+) -> ([[f64; 3]; 3], [f64; 3], usize, f64) {
     let h = (width as f64 - 1.0).max(1.0) / 2.0;
     let mut m = [[0.0f64; 3]; 3];
     let mut v = [0.0f64; 3];
@@ -914,11 +929,7 @@ fn fit_quadratic(width: u16, rows: impl Fn(u16) -> Option<f32>) -> Option<FloorL
         }
         n += 1;
     }
-    if n < 3 {
-        return None;
-    }
-    let [p0, p1, p2] = solve3(m, v)?;
-    Some(from_unit(p0, p1, p2, h))
+    (m, v, n, h)
 }
 
 /// `row = p0 + p1·u + p2·u²` with `u = (x − h)/h`, as `a + b·x + c·x²`.
@@ -1024,26 +1035,8 @@ fn refine(
     max_sag: f32,
     usable: &dyn Fn(u16) -> Option<f32>,
 ) -> FloorLine {
-    // Work in u = (x - h) / h, u in [-1, 1], for conditioning.
-    let h = (width as f64 - 1.0).max(1.0) / 2.0;
-    let mut m = [[0.0f64; 3]; 3];
-    let mut v = [0.0f64; 3];
-    let mut n = 0usize;
-    for x in 0..width {
-        let Some(r) = usable(x) else { continue };
-        if libm::fabsf(r - line.row(x as f32)) > tol {
-            continue;
-        }
-        let u = (x as f64 - h) / h;
-        let basis = [1.0, u, u * u];
-        for i in 0..3 {
-            for j in 0..3 {
-                m[i][j] += basis[i] * basis[j];
-            }
-            v[i] += basis[i] * r as f64;
-        }
-        n += 1;
-    }
+    let inlier = |x: u16| usable(x).filter(|&r| libm::fabsf(r - line.row(x as f32)) <= tol);
+    let (m, v, n, h) = quadratic_sums(width, inlier);
     if n < 3 {
         return line;
     }
