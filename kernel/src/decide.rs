@@ -576,8 +576,19 @@ impl<const W: usize> Steering<W> {
             // is the line.
             if c != Class::Floor {
                 if let Some(alt) = profile.second(x) {
-                    let main_peak = profile.at(x).map_or(0, |m| m.peak) as u32;
-                    if libm::fabsf(alt.row - fr) <= tol && 2 * alt.peak as u32 >= main_peak {
+                    let main = profile.at(x);
+                    let main_peak = main.map_or(0, |m| m.peak) as u32;
+                    let main_thick = main.map_or(0, |m| m.thickness) as u32;
+                    let on_floor = libm::fabsf(alt.row - fr) <= tol;
+                    let bright = 2 * alt.peak as u32 >= main_peak;
+                    // A laser line is thin; a red decal or the lit edge of
+                    // a red box above it is a thick band. Under a band at
+                    // least twice as thick, a thin runner-up that continues
+                    // in the neighbouring columns is the line, however
+                    // faint.
+                    let thin = main_thick >= 2 * alt.thickness as u32 + THICK_MARGIN
+                        && continues(profile, x, width, alt.row);
+                    if on_floor && (bright || thin) {
                         c = Class::Floor;
                     }
                 }
@@ -678,9 +689,25 @@ impl<const W: usize> Steering<W> {
     }
 }
 
-/// The first refinement of a calibrated floor takes points this many
-/// tolerances away.
-const REFINE_WIDE: f32 = 2.0;
+/// Rows by which a band must exceed twice a runner-up's thickness for the
+/// runner-up to be the line under it (see [`continues`]).
+const THICK_MARGIN: u32 = 3;
+
+/// Whether a neighbour within two columns of `x` has a segment (best or
+/// runner-up) within 1.5 rows of `row`: the line goes on, noise does not.
+fn continues<const W: usize>(profile: &LineProfile<W>, x: u16, width: u16, row: f32) -> bool {
+    let lo = x.saturating_sub(2);
+    let hi = (x + 2).min(width.saturating_sub(1));
+    (lo..=hi).filter(|&n| n != x).any(|n| {
+        [profile.at(n), profile.second(n)]
+            .into_iter()
+            .flatten()
+            .any(|q| libm::fabsf(q.row - row) <= 1.5)
+    })
+}
+
+/// The last refinements take points this many tolerances away.
+const REFINE_NARROW: f32 = 0.5;
 
 /// With a prior, the support (fraction of the width) a candidate floor line
 /// needs to count.
@@ -818,17 +845,45 @@ fn fit_floor(
                 })
                 .count()
         };
+        // The columns `main` explains, first to last.
+        let explained = |x: u16| rel(x).is_some_and(|r| libm::fabsf(r - main.row(x as f32)) <= tol);
+        let first = (0..width).find(|&x| explained(x)).unwrap_or(0);
+        let last = (0..width).rev().find(|&x| explained(x)).unwrap_or(width);
+        // Whether `c` has support of its own on both sides of everything
+        // `main` explains: floor on either side of a raised stretch is the
+        // floor around a box (a robot does not stand on a bridge between
+        // two holes).
+        let brackets = |c: &FloorLine| {
+            let on = |x: &u16| rel(*x).is_some_and(|r| libm::fabsf(r - c.row(*x as f32)) <= tol);
+            (0..first).filter(on).count() >= good && (last + 1..width).filter(on).count() >= good
+        };
         let mut pick = main;
         for &(n, c) in cands.iter() {
             if n >= good && farther(&c, &main) && dev(&c) < dev(&pick) && own(&c) >= good {
                 pick = c;
             }
         }
+        if pick == main {
+            let mut most = 0usize;
+            for &(n, c) in cands.iter() {
+                if n > most && farther(&c, &main) && own(&c) >= good && brackets(&c) {
+                    (most, pick) = (n, c);
+                }
+            }
+        }
         // First on a wider band (the candidate's slope is only as good as
         // its two points), then on the tolerance.
-        let mut line = refine_straight(pick, width, REFINE_WIDE * tol, &rel);
-        for _ in 0..2 {
+        // On the tolerance from the candidate, which sits on floor points:
+        // a wider first pass would take in a box face a little off the
+        // floor and lift the fit toward it. A tilted floor's inliers grow
+        // from pass to pass instead. Then on a narrower band, for the
+        // offset.
+        let mut line = pick;
+        for _ in 0..3 {
             line = refine_straight(line, width, tol, &rel);
+        }
+        for _ in 0..2 {
+            line = refine_straight(line, width, REFINE_NARROW * tol, &rel);
         }
         return Some(line);
     }
@@ -1238,6 +1293,100 @@ mod tests {
         assert_eq!(verdict_of(&right, &mut st).decision, Decision::Right);
         assert_eq!(verdict_of(&left, &mut st).decision, Decision::Right); // held
         assert_eq!(verdict_of(&left, &mut st).decision, Decision::Left);
+    }
+
+    /// The verdict on `f` with the scores as they are (no smoothing, no
+    /// ridge), so that a test draws exactly the segments it means.
+    fn raw_verdict(f: &[u8], steering: &mut Steering<W>) -> Verdict {
+        let mut c = Config::new(W as u16, H as u16, PixelFormat::Gray8);
+        c.stripe = Span::new(0, H as u16);
+        c.corridor = Span::new(60, 140);
+        c.threshold = Threshold::Fixed(100);
+        c.smooth = 1;
+        c.ridge = 0;
+        let mut d: Detector<W, 100, 200, 64> = Detector::new(c).unwrap();
+        let s = d.process_frame(f, W, false).unwrap();
+        steering.decide(d.profile(), &s, &c)
+    }
+
+    /// A steering calibrated on a level floor whose line is at `row`.
+    fn calibrated(row: f32, band: f32) -> Steering<W> {
+        let mut st = Steering::new(SteeringParams::default());
+        st.set_prior(W as u16, |_| Some(row), band).unwrap();
+        st
+    }
+
+    #[test]
+    fn a_faint_line_under_a_bright_band_is_the_floor() {
+        // A red decal, 12 rows thick and brighter than the laser, above
+        // the line in the corridor; the laser (faint) goes on under it.
+        let mut f = frame(|_| Some(40));
+        for x in 0..W {
+            for y in 40..43 {
+                f[y * W + x] = 110;
+            }
+            if (80..120).contains(&x) {
+                for y in 10..22 {
+                    f[y * W + x] = 250;
+                }
+            }
+        }
+        let v = raw_verdict(&f, &mut Steering::new(SteeringParams::default()));
+        assert_eq!(v.decision, Decision::Forward, "{v:?}");
+        // The same band over a box face, where only specks of the floor
+        // line show (every fourth column): not a line, so blocked.
+        for x in 80..120 {
+            if x % 4 != 0 {
+                for y in 40..43 {
+                    f[y * W + x] = 20;
+                }
+            }
+        }
+        let v = raw_verdict(&f, &mut Steering::new(SteeringParams::default()));
+        assert!(v.corridor_blocked, "{v:?}");
+    }
+
+    #[test]
+    fn floor_on_both_sides_of_a_wide_box_is_the_floor() {
+        // Calibrated at row 31, within 4.5 rows for pitch and roll. This
+        // frame is pitched: the floor is 4 rows farther (down), on both
+        // sides of a box that brings the line back to the calibrated row,
+        // so the box is both closer to the calibration and wider than the
+        // floor on its two sides together.
+        let f = frame(|x| {
+            if (45..155).contains(&x) {
+                Some(30)
+            } else {
+                Some(34)
+            }
+        });
+        let v = raw_verdict(&f, &mut calibrated(31.0, 4.5));
+        assert!(v.corridor_blocked, "{v:?}");
+        assert_eq!(v.decision, Decision::Stop, "{v:?}");
+        // With floor on one side only, the wide stretch at the calibrated
+        // row is the floor and the other a hole (outside the corridor).
+        let f = frame(|x| if x >= 45 { Some(30) } else { Some(34) });
+        let v = raw_verdict(&f, &mut calibrated(31.0, 4.5));
+        assert_eq!(v.decision, Decision::Forward, "{v:?}");
+        assert_eq!(v.gaps.first().map(|g| g.kind), Some(GapKind::Hole), "{v:?}");
+    }
+
+    #[test]
+    fn a_box_a_little_nearer_is_not_averaged_into_the_floor() {
+        // Floor at the calibrated row 36; a box over 60..140 brings the
+        // line 3 rows nearer: 1.5 tolerances. A fit that took it in would
+        // lift the floor toward it until it passed for floor.
+        let f = frame(|x| {
+            if (60..140).contains(&x) {
+                Some(32)
+            } else {
+                Some(35)
+            }
+        });
+        let v = raw_verdict(&f, &mut calibrated(36.0, 4.0));
+        assert!(v.corridor_blocked, "{v:?}");
+        let g = v.gaps.first().map(|g| (g.left, g.right, g.kind));
+        assert_eq!(g, Some((60, 140, GapKind::Obstacle)), "{v:?}");
     }
 
     #[test]

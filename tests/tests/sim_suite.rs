@@ -9,12 +9,15 @@
 //! false turn ≤ 3 % of clear scenes, direction right in ≥ 95 % of blocked
 //! scenes with a clearly freer side. They are printed with the table, met
 //! or not. What is asserted is a floor under today's measurement (seed 1,
-//! 500 scenes: calibrated false forward 3.3 %, false turn 4.1 %, direction
-//! 91.9 %), so that no change makes it worse unnoticed, and that ours beats
+//! 500 scenes: calibrated false forward 2.0 %, false turn 4.6 %, direction
+//! 92.4 %), so that no change makes it worse unnoticed, and that ours beats
 //! the thesis on the same scenes on every count. The misses that remain
-//! are listed; most are obstacles that move the line by less than the
-//! tolerance (a box face a row or two off the floor line) and walls as wide
-//! as the view that sit where a pitched floor could.
+//! are listed; most are walls as wide as the view that sit where a pitched
+//! floor could, obstacles that move the line by about the tolerance (a box
+//! face a row or two off the floor line), and, in a bright room, decals
+//! that hide the faint line or red things that outshine it. Seed 1 is the
+//! seed the rule was developed on; other seeds score worse (see the
+//! accuracy binary with `--seed`), which is why the floors are loose.
 //!
 //! `cargo test -p laserline-tests --test sim_suite -- --nocapture` prints the
 //! table; `cargo run --release -p laserline-tests --bin accuracy --
@@ -27,7 +30,7 @@ const SEED: u64 = 1;
 const SCENES: u64 = 500;
 
 /// Regression floors for the calibrated product (see the module docs).
-const MAX_FALSE_FORWARD: f64 = 0.04;
+const MAX_FALSE_FORWARD: f64 = 0.03;
 const MAX_FALSE_TURN: f64 = 0.05;
 const MIN_DIRECTION: f64 = 0.90;
 
