@@ -1309,6 +1309,11 @@ mod tests {
         steering.decide(d.profile(), &s, &c)
     }
 
+    /// A line at row `on` over the columns `span`, at `off` elsewhere.
+    fn lifted(span: core::ops::Range<usize>, on: usize, off: usize) -> std::vec::Vec<u8> {
+        frame(|x| Some(if span.contains(&x) { on } else { off }))
+    }
+
     /// A steering calibrated on a level floor whose line is at `row`.
     fn calibrated(row: f32, band: f32) -> Steering<W> {
         let mut st = Steering::new(SteeringParams::default());
@@ -1353,13 +1358,7 @@ mod tests {
         // sides of a box that brings the line back to the calibrated row,
         // so the box is both closer to the calibration and wider than the
         // floor on its two sides together.
-        let f = frame(|x| {
-            if (45..155).contains(&x) {
-                Some(30)
-            } else {
-                Some(34)
-            }
-        });
+        let f = lifted(45..155, 30, 34);
         let v = raw_verdict(&f, &mut calibrated(31.0, 4.5));
         assert!(v.corridor_blocked, "{v:?}");
         assert_eq!(v.decision, Decision::Stop, "{v:?}");
@@ -1376,13 +1375,7 @@ mod tests {
         // Floor at the calibrated row 36; a box over 60..140 brings the
         // line 3 rows nearer: 1.5 tolerances. A fit that took it in would
         // lift the floor toward it until it passed for floor.
-        let f = frame(|x| {
-            if (60..140).contains(&x) {
-                Some(32)
-            } else {
-                Some(35)
-            }
-        });
+        let f = lifted(60..140, 32, 35);
         let v = raw_verdict(&f, &mut calibrated(36.0, 4.0));
         assert!(v.corridor_blocked, "{v:?}");
         let g = v.gaps.first().map(|g| (g.left, g.right, g.kind));
