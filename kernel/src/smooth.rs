@@ -9,14 +9,15 @@
 //! columns: 2.2× the signal-to-noise ratio). Vertical edges — an obstacle's
 //! side, a hole's rim — move by at most `k / 2` columns.
 //!
-//! The window is clipped at the ends of the row. The mean is computed with an
-//! 18-bit fixed-point reciprocal (no division per pixel: Cortex-M0 has no
-//! divide instruction): `out = ((Σ + n/2) · ⌈2¹⁸ / n⌉) >> 18` for `n`
-//! scores in the window. That is the rounded mean exactly, because the
-//! reciprocal's error times `(Σ + n/2) · n < 2¹⁸` stays below one step
-//! (checked for every `n ≤ 31` and every sum in the tests), and the
-//! product stays below 2³². Memory: a 32-byte ring of the scores
-//! still needed.
+//! The window is clipped at the ends of the row. The mean is computed with a
+//! fixed-point reciprocal (no division per pixel: Cortex-M0 has no divide
+//! instruction): `out = ((Σ + n/2) · ⌈2¹⁸ / n⌉) >> 18` for `n` scores in
+//! the window. That is the rounded mean exactly, because the reciprocal's
+//! error times `(Σ + n/2) · n < 2¹⁸` stays below one step (checked for
+//! every `n ≤ 31` and every sum in the tests), and the product stays below
+//! 2³². The vectorised path does the same in 16-bit lanes. Memory: a few
+//! hundred bytes of stack per row (the block's widened scores and their
+//! pair sums); nothing kept between rows.
 
 /// Largest window accepted ([`crate::Config::smooth`]).
 pub const MAX_WINDOW: u8 = 31;
@@ -36,13 +37,88 @@ fn mean(sum: u32, n: u32, r: u32) -> u8 {
 /// range) leaves the row unchanged.
 ///
 /// Rows of at least `2 · window` pixels take the vectorised path: blocks of
-/// [`BLOCK`] pixels whose box sums are `window` shifted adds of 16-bit lanes
-/// (a sum is at most 31 · 255), then the same fixed-point mean per pixel;
-/// the clipped ends go pixel by pixel. The sliding window
-/// ([`smooth_row_sliding`], a loop-carried sum: about 30 instructions per
-/// pixel, three quarters of a whole 640x480 frame before this path) is the
-/// reference it is tested against, and serves short rows.
+/// [`BLOCK`] pixels, widened once to 16-bit lanes (a sum is at most
+/// 31 · 255), whose box sums are built log-step — pair sums, then sums of
+/// four, then eight ([`levels`] picks how far), and a window is a few taps
+/// of those (11 = 4 + 4 + 2 + 1: two passes and 4 taps, not 11 taps) —
+/// then a multiply-high mean per pixel; the clipped
+/// ends go pixel by pixel. The sliding window ([`smooth_row_sliding`], a
+/// loop-carried sum: about 30 instructions per pixel) is the reference it
+/// is tested against, and serves short rows.
 pub fn smooth_row(scores: &mut [u8], window: u8) {
+    smooth_row_levels(scores, window, levels(window as usize));
+}
+
+/// [`smooth_row`] with sums of up to `2^level` scores (`level <= 3`), for
+/// the tests to check every level against the sliding window. Each level
+/// is its own copy of the loop (the level a constant: the passes and the
+/// taps' bookkeeping unrolled; 5 % fewer instructions than one loop for
+/// all levels).
+fn smooth_row_levels(scores: &mut [u8], window: u8, level: usize) {
+    match level {
+        0 => smooth_row_at::<0>(scores, window),
+        1 => smooth_row_at::<1>(scores, window),
+        2 => smooth_row_at::<2>(scores, window),
+        _ => smooth_row_at::<3>(scores, window),
+    }
+}
+
+/// Pixels per block of the vectorised path.
+pub const BLOCK: usize = 64;
+/// Widened scores a block needs: the block and the window's reach (at most
+/// 30 more).
+const SPAN: usize = BLOCK + 32;
+/// Each level's array: `SPAN` and room for the shifted read of the next
+/// level (entries past `SPAN` stay zero).
+const PAD: usize = SPAN + 8;
+/// Highest level of pair sums (sums of `2^MAX_LEVEL` scores).
+const MAX_LEVEL: usize = 3;
+
+/// Taps of a window of `k` with sums of up to `2^level` scores: `k >> level`
+/// of the widest, one of each narrower one that `k`'s low bits need.
+const fn taps(k: usize, level: usize) -> usize {
+    (k >> level) + (k & ((1 << level) - 1)).count_ones() as usize
+}
+
+/// The level of pair sums for a window of `k`: each level is one more pass
+/// over the block's widened scores, each tap one add of a shifted block;
+/// measured (callgrind, x86-64, 11 columns: levels 0–3 cost 26.6, 24.5,
+/// 22.4 and 23.1 M instructions on the same frames) a pass costs about
+/// 1.25 taps. The cheapest total wins, the lower level on a tie:
+/// 3 → 0 (3 taps), 5 → 1, 11 → 2 (fours, a pair and one: 4 taps), 25 and
+/// 31 → 3.
+pub const fn levels(k: usize) -> usize {
+    const fn cost(k: usize, l: usize) -> usize {
+        5 * l + 4 * taps(k, l)
+    }
+    let mut best = 0;
+    let mut l = 1;
+    while l <= MAX_LEVEL {
+        if cost(k, l) < cost(k, best) {
+            best = l;
+        }
+        l += 1;
+    }
+    best
+}
+
+/// [`mean`] in 16-bit lanes (a multiply-high instead of a 32-bit
+/// multiply): with `r = r_hi · 2¹⁶ + r_lo`, `(a · r) >> 16` is exactly
+/// `a · r_hi + ((a · r_lo) >> 16)`, and `>> 18` is two more bits; `a =
+/// sum + half` stays below 2¹³. Equal to [`mean`] for every window and sum
+/// (exhaustive test). (A shorter reciprocal with a shift that depends on
+/// the window would save the `a · r_hi`, but LLVM then merges the two
+/// shifts into one of a 32-bit product and no longer vectorises it as a
+/// multiply-high.)
+#[inline(always)]
+fn mean16(sum: u16, half: u16, r_hi: u16, r_lo: u16) -> u8 {
+    let a = sum + half;
+    let q = a * r_hi + ((a as u32 * r_lo as u32) >> 16) as u16;
+    (q >> 2) as u8
+}
+
+/// [`smooth_row`] with sums of up to `2^LEVEL` scores.
+fn smooth_row_at<const LEVEL: usize>(scores: &mut [u8], window: u8) {
     if window <= 1 || window > MAX_WINDOW || window.is_multiple_of(2) || scores.len() < 2 {
         return;
     }
@@ -53,6 +129,10 @@ pub fn smooth_row(scores: &mut [u8], window: u8) {
         smooth_row_sliding(scores, window);
         return;
     }
+    let level = const {
+        assert!(LEVEL <= MAX_LEVEL);
+        LEVEL
+    };
     // The clipped ends, from the original scores; written last.
     let mut left = [0u8; 16];
     let mut right = [0u8; 16];
@@ -65,56 +145,98 @@ pub fn smooth_row(scores: &mut [u8], window: u8) {
     let full = recip(k as u32);
     // `full < 2^17`: its high and low 16 bits for `mean16`.
     let (r_hi, r_lo) = ((full >> 16) as u16, full as u16);
-    // Interior pixels `half..w - half`, block by block, in place. `buf`
-    // holds the original scores from `x0 - 16` (the 16 before `x0` come
-    // from `carry`: the block before has overwritten them) to
-    // `x0 + BLOCK + 15`; copies of a fixed length, so no `memcpy` calls.
-    let mut carry = [0u8; 16];
-    carry[16 - half..].copy_from_slice(&scores[..half]);
+    // The taps: where each starts in `lv` (level · PAD + offset into the
+    // block's window).
+    let mut tap = [0u16; 32];
+    let mut n = 0;
+    let mut off = 0usize;
+    for _ in 0..k >> level {
+        tap[n] = (level * PAD + off) as u16;
+        n += 1;
+        off += 1 << level;
+    }
+    for b in (0..level).rev() {
+        if k & (1 << b) != 0 {
+            tap[n] = (b * PAD + off) as u16;
+            n += 1;
+            off += 1 << b;
+        }
+    }
+    // `lv[i]` (level 0) is the original score `x0 - half + i` (zero past
+    // the row); `lv[b · PAD + i]` the sum of `2^b` of them from `i`. In
+    // place: a block overwrites scores its successor still needs, which
+    // level 0 carries.
+    let mut lv = [0u16; PAD * (MAX_LEVEL + 1)];
+    widen(&mut lv[..SPAN], &scores[..SPAN.min(w)]);
     let end = w - half;
     let mut x0 = half;
-    while x0 < end {
-        let len = (end - x0).min(BLOCK);
-        let mut buf = [0u8; 16 + BLOCK + 16];
-        buf[..16].copy_from_slice(&carry);
-        if x0 + BLOCK + 15 <= w {
-            buf[16..16 + BLOCK + 15].copy_from_slice(&scores[x0..x0 + BLOCK + 15]);
-        } else {
-            buf[16..16 + w - x0].copy_from_slice(&scores[x0..]);
-        }
-        carry.copy_from_slice(&buf[len..len + 16]);
-        let mut acc = [0u16; BLOCK];
-        for i in 0..k {
-            // Tap `i` of pixel `x0 + j` is original `x0 + j - half + i`.
-            let Some(src) = buf.get(16 - half + i..16 - half + i + BLOCK) else {
-                break; // never: 16 - half + i + BLOCK <= 16 + half + BLOCK
-            };
-            for (a, &b) in acc.iter_mut().zip(src) {
-                *a += b as u16;
+    loop {
+        for b in 1..=level {
+            let (lo, hi) = lv.split_at_mut(b * PAD);
+            let src = &lo[(b - 1) * PAD..];
+            let sh = 1 << (b - 1);
+            for ((d, &a), &c) in hi[..SPAN]
+                .iter_mut()
+                .zip(&src[..SPAN])
+                .zip(&src[sh..sh + SPAN])
+            {
+                *d = a + c;
             }
         }
-        for (o, &a) in scores[x0..x0 + len].iter_mut().zip(&acc) {
-            *o = mean16(a, half as u16, r_hi, r_lo);
+        let mut acc = [0u16; BLOCK];
+        for &t in &tap[..n] {
+            let t = t as usize;
+            let Some(src) = lv.get(t..t + BLOCK) else {
+                break; // never: an offset + BLOCK <= k - 1 + BLOCK < SPAN
+            };
+            for (a, &v) in acc.iter_mut().zip(src) {
+                *a += v;
+            }
+        }
+        let len = (end - x0).min(BLOCK);
+        if len == BLOCK {
+            means(&mut scores[x0..x0 + BLOCK], &acc, half as u16, r_hi, r_lo);
+        } else {
+            means(&mut scores[x0..x0 + len], &acc, half as u16, r_hi, r_lo);
         }
         x0 += len;
+        if x0 >= end {
+            break;
+        }
+        // The next block's window starts `BLOCK` further on: keep the
+        // widened scores it shares with this one, widen the rest (not
+        // overwritten yet: they start at `x0 - half + 32 >= x0`).
+        lv.copy_within(BLOCK..SPAN, 0);
+        let from = x0 - half + (SPAN - BLOCK);
+        let dst = &mut lv[SPAN - BLOCK..SPAN];
+        if from + BLOCK <= w {
+            widen(dst, &scores[from..from + BLOCK]);
+        } else {
+            widen(dst, &scores[from.min(w)..]);
+        }
     }
     scores[..half].copy_from_slice(&left[..half]);
     scores[w - half..].copy_from_slice(&right[..half]);
 }
 
-/// Pixels per block of the vectorised path.
-pub const BLOCK: usize = 64;
-
-/// [`mean`] in 16-bit lanes (a multiply-high instead of a 32-bit
-/// multiply): with `r = r_hi · 2¹⁶ + r_lo`, `(a · r) >> 16` is exactly
-/// `a · r_hi + ((a · r_lo) >> 16)`, and `>> 18` is two more bits; `a =
-/// sum + half` stays below 2¹³. Equal to [`mean`] for every window and sum
-/// (exhaustive test).
+/// The rounded means of the sums `acc` into `out`. (Leaving out the
+/// multiply by `r_hi` where it is zero, every window from 5 up, makes LLVM
+/// merge the shifts again, and the loop three times as long.)
 #[inline(always)]
-fn mean16(sum: u16, half: u16, r_hi: u16, r_lo: u16) -> u8 {
-    let a = sum + half;
-    let q = a * r_hi + ((a as u32 * r_lo as u32) >> 16) as u16;
-    (q >> 2) as u8
+fn means(out: &mut [u8], acc: &[u16], half: u16, r_hi: u16, r_lo: u16) {
+    for (o, &a) in out.iter_mut().zip(acc) {
+        *o = mean16(a, half, r_hi, r_lo);
+    }
+}
+
+/// `dst[i] = src[i]` widened, zero past `src`'s end.
+#[inline(always)]
+fn widen(dst: &mut [u16], src: &[u8]) {
+    let (head, tail) = dst.split_at_mut(src.len().min(dst.len()));
+    for (d, &v) in head.iter_mut().zip(src) {
+        *d = v as u16;
+    }
+    tail.fill(0);
 }
 
 /// The mean of the window centred on `x` clipped to the row (`x ± half`).
@@ -214,6 +336,16 @@ mod tests {
     }
 
     #[test]
+    fn levels_are_the_cheapest_plan() {
+        assert_eq!(levels(3), 0);
+        assert_eq!(levels(5), 1);
+        assert_eq!(levels(11), 2);
+        assert_eq!(levels(25), 3);
+        assert_eq!(levels(31), 3);
+        assert_eq!((taps(11, 1), taps(25, 2), taps(31, 3)), (6, 7, 6));
+    }
+
+    #[test]
     fn equals_the_naive_clipped_box() {
         let mut seed = 12345u32;
         for len in [2usize, 3, 5, 7, 31, 32, 33, 64, 640] {
@@ -248,7 +380,13 @@ mod tests {
             let mut slow = src.clone();
             smooth_row(&mut fast, window);
             smooth_row_sliding(&mut slow, window);
-            prop_assert_eq!(fast, slow);
+            prop_assert_eq!(&fast, &slow);
+            // Every level of pair sums, not only the one `levels` picks.
+            for level in 0..=MAX_LEVEL {
+                let mut fast = src.clone();
+                smooth_row_levels(&mut fast, window, level);
+                prop_assert_eq!(&fast, &slow, "level {}", level);
+            }
         }
     }
 
@@ -265,8 +403,13 @@ mod tests {
             for len in (2..200).chain([255, 256, 257, 640, 700]) {
                 let mut fast = src[..len].to_vec();
                 let mut slow = fast.clone();
-                smooth_row(&mut fast, window);
                 smooth_row_sliding(&mut slow, window);
+                for level in 0..=MAX_LEVEL {
+                    let mut fast = src[..len].to_vec();
+                    smooth_row_levels(&mut fast, window, level);
+                    assert_eq!(fast, slow, "len {len} window {window} level {level}");
+                }
+                smooth_row(&mut fast, window);
                 assert_eq!(fast, slow, "len {len} window {window}");
             }
         }
