@@ -158,7 +158,12 @@ impl Config {
         if self.height == 0 || self.height == u16::MAX {
             return Err(ConfigError::Height);
         }
-        if self.stripe.is_empty() || self.stripe.end > self.height {
+        // The line profile's 32-bit sums hold `MAX_ROWS` rows (see
+        // `crate::line`).
+        if self.stripe.is_empty()
+            || self.stripe.end > self.height
+            || self.stripe.len() > crate::line::MAX_ROWS
+        {
             return Err(ConfigError::Stripe);
         }
         if self.corridor.is_empty() || self.corridor.end > self.width {
@@ -240,7 +245,8 @@ pub enum ConfigError {
     },
     /// `height` is zero or too large.
     Height,
-    /// `stripe` is empty or reaches below the frame.
+    /// `stripe` is empty, reaches below the frame, or is taller than
+    /// [`crate::line::MAX_ROWS`] rows.
     Stripe,
     /// `corridor` is empty or reaches beyond the frame.
     Corridor,
@@ -281,7 +287,7 @@ impl core::fmt::Display for ConfigError {
             }
             ConfigError::Height => f.write_str("height: must be in 1..65535"),
             ConfigError::Stripe => {
-                f.write_str("stripe: rows [top, bottom) must be non-empty and inside the frame")
+                f.write_str("stripe: rows [top, bottom) must be non-empty, inside the frame and at most 4096 rows")
             }
             ConfigError::Corridor => f.write_str(
                 "corridor: columns [left, right) must be non-empty and inside the frame",
@@ -325,6 +331,12 @@ mod tests {
         assert_eq!(c.validate(64), Err(ConfigError::Stripe));
         c.stripe = Span::new(40, 49);
         assert_eq!(c.validate(64), Err(ConfigError::Stripe));
+        // The line profile's sums hold 4096 rows, not one more.
+        let mut tall = Config::new(64, 5000, PixelFormat::Gray8);
+        tall.stripe = Span::new(100, 100 + crate::line::MAX_ROWS);
+        assert_eq!(tall.validate(64), Ok(()));
+        tall.stripe.end += 1;
+        assert_eq!(tall.validate(64), Err(ConfigError::Stripe));
         c = ok;
         c.corridor = Span::new(10, 65);
         assert_eq!(c.validate(64), Err(ConfigError::Corridor));

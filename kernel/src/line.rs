@@ -24,11 +24,23 @@
 //! steering may find the line there, on the floor, under something
 //! brighter.
 //!
-//! Memory: 40 bytes per column (the open segment, the best one and the
-//! runner-up). The row-weighted sums are 64-bit: Σ score·row of a column
-//! reaches 2³² once a stripe is about 5800 rows tall (found by fuzzing).
+//! Memory: 34 bytes per column (the open segment, the best one and the
+//! runner-up, packed). The sums are 32-bit: a segment's Σ w is at most
+//! 255 · [`MAX_ROWS`] (20 bits, kept under the peak in one word, so that
+//! "brighter, then stronger" is one compare), and Σ w · (y − top) at most
+//! 255 · `MAX_ROWS`² / 2 < 2³¹. [`Config::validate`](crate::Config::validate)
+//! bounds the stripe to `MAX_ROWS` rows; a profile fed directly ignores
+//! rows farther below its top. (With the old unbounded stripe the 32-bit
+//! sum overflowed at about 5800 rows: found by fuzzing.)
 
 use crate::runs::Run;
+
+/// Rows below the stripe top a profile takes: the sums above fit 32 bits.
+pub const MAX_ROWS: u16 = 4096;
+
+/// Bits of a segment's key below the peak: Σ w.
+const W_BITS: u32 = 24;
+const W_MASK: u32 = (1 << W_BITS) - 1;
 
 /// The laser in one column.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -45,82 +57,81 @@ pub struct LinePoint {
     pub peak: u8,
 }
 
-/// A finished segment: Σw, Σw·(y − top), rows spanned, highest score.
+/// A finished segment: `key` = highest score << 24 | Σw, Σw·(y − top),
+/// rows spanned (0: none). Packed like [`Column`].
 #[derive(Clone, Copy, Default)]
+#[repr(C, packed(2))]
 struct Seg {
-    w: u32,
-    wy: u64,
+    key: u32,
+    wy: u32,
     rows: u16,
-    peak: u8,
 }
 
 impl Seg {
     const NONE: Seg = Seg {
-        w: 0,
+        key: 0,
         wy: 0,
         rows: 0,
-        peak: 0,
     };
 
-    /// The brightest segment is the laser; at the same peak, the stronger.
+    /// The brightest segment is the laser; at the same peak, the stronger:
+    /// the key's order.
     #[inline]
     fn beats(&self, o: &Seg) -> bool {
-        self.rows > 0
-            && (o.rows == 0 || self.peak > o.peak || (self.peak == o.peak && self.w > o.w))
+        self.rows > 0 && (o.rows == 0 || self.key > o.key)
     }
 }
 
+/// One column, packed to 2-byte alignment (34 bytes, not 36: a field is
+/// only ever read or written by value, never borrowed).
 #[derive(Clone, Copy, Default)]
+#[repr(C, packed(2))]
 struct Column {
-    /// Open segment: Σw, Σw·(y − top), last row (+1, 0 = none).
-    sum_w: u32,
-    sum_wy: u64,
+    /// Open segment: highest score << 24 | Σw, and Σw·(y − top).
+    key: u32,
+    wy: u32,
+    /// Last row of the open segment (+1, 0 = none open).
     last: u16,
     /// First row of the open segment (+1, like `last`).
     first: u16,
-    rows: u16,
-    /// Highest score of the open segment.
-    peak: u8,
+    segments: u16,
     /// Best and second-best finished segments so far.
     best: Seg,
     second: Seg,
-    segments: u16,
 }
+
+const _: () = assert!(core::mem::size_of::<Column>() == 34);
 
 impl Column {
     const EMPTY: Column = Column {
-        sum_w: 0,
-        sum_wy: 0,
+        key: 0,
+        wy: 0,
         last: 0,
         first: 0,
-        rows: 0,
-        peak: 0,
+        segments: 0,
         best: Seg::NONE,
         second: Seg::NONE,
-        segments: 0,
     };
 
     #[inline]
     fn close(&mut self) {
-        if self.rows > 0 {
+        if self.last > 0 {
             let seg = Seg {
-                w: self.sum_w,
-                wy: self.sum_wy,
+                key: self.key,
+                wy: self.wy,
                 rows: self.last.wrapping_sub(self.first).wrapping_add(1),
-                peak: self.peak,
             };
-            if seg.beats(&self.best) {
-                self.second = self.best;
+            let (best, second) = (self.best, self.second);
+            if seg.beats(&best) {
+                self.second = best;
                 self.best = seg;
-            } else if seg.beats(&self.second) {
+            } else if seg.beats(&second) {
                 self.second = seg;
             }
         }
-        self.sum_w = 0;
-        self.sum_wy = 0;
-        self.rows = 0;
+        self.key = 0;
+        self.wy = 0;
         self.last = 0;
-        self.peak = 0;
     }
 }
 
@@ -159,33 +170,40 @@ impl<const W: usize> LineProfile<W> {
     }
 
     /// Adds the laser pixels of row `y`: `runs` over `scores`, each weighted
-    /// by its excess over `threshold`.
+    /// by its excess over `threshold`. A row above the top or
+    /// [`MAX_ROWS`] or more below it is ignored.
     pub fn push_row(&mut self, y: u16, scores: &[u8], runs: &[Run], threshold: u8) {
-        let stamp = y.wrapping_sub(self.top).wrapping_add(1);
-        let dy = y.wrapping_sub(self.top) as u32;
+        let dy = y.wrapping_sub(self.top);
+        if dy >= MAX_ROWS {
+            return;
+        }
+        let stamp = dy + 1;
+        let dy = dy as u32;
         let w = (self.width as usize).min(scores.len());
+        // Rows come in increasing order, so `stamp > last` for an open
+        // segment; u32 so that a gap near u16::MAX cannot wrap.
+        let reach = self.gap as u32 + 1;
         for run in runs {
             let (s, e) = (run.start as usize, (run.end as usize).min(w));
             if s >= e {
                 continue;
             }
-            // Rows come in increasing order, so `stamp > last` for an open
-            // segment; u32 so that a gap near u16::MAX cannot wrap.
-            let reach = self.gap as u32 + 1;
             for (c, &v) in self.cols[s..e].iter_mut().zip(&scores[s..e]) {
-                if c.last == 0 || (stamp as u32).wrapping_sub(c.last as u32) > reach {
-                    if c.rows > 0 {
+                let last = c.last;
+                if last == 0 || (stamp as u32).wrapping_sub(last as u32) > reach {
+                    if last > 0 {
                         c.close();
                     }
                     c.segments = c.segments.saturating_add(1);
                     c.first = stamp;
                 }
                 let wgt = v.saturating_sub(threshold) as u32;
-                c.sum_w += wgt;
-                c.sum_wy += wgt as u64 * dy as u64;
-                c.rows += 1;
+                // The peak byte: `max` with the same Σw under the new peak
+                // raises it exactly when `v` is higher. Σw stays below 2^20.
+                let key = c.key;
+                c.key = key.max((key & W_MASK) | (v as u32) << W_BITS) + wgt;
+                c.wy += wgt * dy;
                 c.last = stamp;
-                c.peak = c.peak.max(v);
             }
         }
     }
@@ -209,30 +227,27 @@ impl<const W: usize> LineProfile<W> {
     /// width). Meaningful after [`finish`](Self::finish).
     pub fn at(&self, x: u16) -> Option<LinePoint> {
         let c = self.cols.get(x as usize).filter(|_| x < self.width)?;
-        self.point(&c.best)
+        self.point(&{ c.best })
     }
 
     /// The runner-up segment of column `x` (the second brightest), if any:
     /// where something brighter hides the line, the line may be this.
     pub fn second(&self, x: u16) -> Option<LinePoint> {
         let c = self.cols.get(x as usize).filter(|_| x < self.width)?;
-        self.point(&c.second)
+        self.point(&{ c.second })
     }
 
     fn point(&self, s: &Seg) -> Option<LinePoint> {
         if s.rows == 0 {
             return None;
         }
-        let rel = if s.w == 0 {
-            0.0
-        } else {
-            s.wy as f32 / s.w as f32
-        };
+        let w = s.key & W_MASK;
+        let rel = if w == 0 { 0.0 } else { s.wy as f32 / w as f32 };
         Some(LinePoint {
             row: self.top as f32 + rel,
-            strength: s.w,
+            strength: w,
             thickness: s.rows,
-            peak: s.peak,
+            peak: (s.key >> W_BITS) as u8,
         })
     }
 
@@ -318,8 +333,10 @@ mod tests {
         assert_eq!(p.segments(0), 3);
     }
 
-    /// A saturated column 6000 rows tall: Σ w·dy passes 2³² (it overflowed a
-    /// 32-bit sum; regression from the `frame_bytes` fuzz target).
+    /// A saturated column as tall as a profile takes: Σ w·dy stays below
+    /// 2³¹ (a 32-bit sum of an unbounded stripe overflowed near 5800 rows;
+    /// regression from the `frame_bytes` fuzz target), and rows past the
+    /// bound are ignored, not wrapped.
     #[test]
     fn tall_saturated_column_does_not_overflow() {
         let mut p: LineProfile<1> = LineProfile::new();
@@ -328,8 +345,29 @@ mod tests {
             p.push_row(y, &[255], &[run(0, 1)], 0);
         }
         p.finish();
+        let n = MAX_ROWS as u32;
         let pt = p.at(0).unwrap();
-        assert_eq!((pt.strength, pt.thickness), (255 * 6000, 6000));
-        assert!((pt.row - 2999.5).abs() < 1e-3, "{}", pt.row);
+        assert_eq!((pt.strength, pt.thickness), (255 * n, MAX_ROWS));
+        assert!((pt.row - (n - 1) as f32 / 2.0).abs() < 1e-3, "{}", pt.row);
+        // A row above the top is ignored too.
+        p.reset(1, 100, 0);
+        p.push_row(99, &[255], &[run(0, 1)], 0);
+        p.finish();
+        assert_eq!(p.at(0), None);
+    }
+
+    /// The packed key orders segments as "brighter, then stronger".
+    #[test]
+    fn the_key_orders_by_peak_then_strength() {
+        let seg = |peak: u32, w: u32| Seg {
+            key: peak << W_BITS | w,
+            wy: 0,
+            rows: 1,
+        };
+        assert!(seg(200, 1).beats(&seg(199, 255 * MAX_ROWS as u32)));
+        assert!(seg(200, 11).beats(&seg(200, 10)));
+        assert!(!seg(200, 10).beats(&seg(200, 10)));
+        assert!(seg(0, 0).beats(&Seg::NONE));
+        assert!(!Seg::NONE.beats(&seg(0, 0)));
     }
 }
