@@ -260,6 +260,14 @@ pub enum ConfigError {
     Smooth,
     /// `ridge` is larger than 15 rows.
     Ridge,
+    /// `ridge` needs more rows of scores than the detector's ring holds
+    /// (`2 · ridge + 1`; see [`crate::Detector`]'s `RING`).
+    RidgeRing {
+        /// The ridge distance asked for.
+        ridge: u8,
+        /// The largest this detector serves.
+        max: u8,
+    },
 }
 
 impl ConfigError {
@@ -274,7 +282,7 @@ impl ConfigError {
             ConfigError::MinArea => "min-area",
             ConfigError::MaxArea => "max-area",
             ConfigError::Smooth => "smooth",
-            ConfigError::Ridge => "ridge",
+            ConfigError::Ridge | ConfigError::RidgeRing { .. } => "ridge",
         }
     }
 }
@@ -301,6 +309,11 @@ impl core::fmt::Display for ConfigError {
             ConfigError::MaxArea => f.write_str("max-area: must be a fraction in (0, 1]"),
             ConfigError::Smooth => f.write_str("smooth: must be an odd number of columns in 1..=31"),
             ConfigError::Ridge => f.write_str("ridge: must be a number of rows in 0..=15"),
+            ConfigError::RidgeRing { ridge, max } => write!(
+                f,
+                "ridge: {ridge} rows needs a detector ring of {} rows; this detector serves up to {max}",
+                2 * *ridge as u16 + 1
+            ),
         }
     }
 }

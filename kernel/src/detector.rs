@@ -9,7 +9,7 @@ use crate::config::{Config, ConfigError, Threshold};
 use crate::label::{Blob, LabelFlags, Labeler};
 use crate::line::LineProfile;
 use crate::pixel::{self, PixelError};
-use crate::ridge::{self, RING};
+use crate::ridge;
 use crate::runs::{self, Run};
 use crate::smooth;
 use crate::threshold::{self, AutoParams, Histogram};
@@ -123,17 +123,29 @@ const UNPRIMED_THRESHOLD: u8 = 64;
 /// The whole per-frame pipeline for frames up to `W` pixels wide.
 ///
 /// * `W` — max width; `R` — runs per row (⌈W/2⌉ never overflows);
-/// * `L` — labeller slots (`2R` never overflows); `B` — blobs kept per frame.
+/// * `L` — labeller slots (`2R` never overflows); `B` — blobs kept per frame;
+/// * `RING` — rows of scores kept for the ridge score: a ridge distance `d`
+///   needs `2d + 1` ([`ridge::ring_rows`]); the default, 31, serves every
+///   `d` up to [`ridge::MAX_DISTANCE`]. A configuration whose ridge needs
+///   more is a [`ConfigError::RidgeRing`]. At least 1 (with `ridge = 0`
+///   the one row holds the laser-off scores).
 ///
 /// See the crate documentation for a worked example and the memory figures.
-pub struct Detector<const W: usize, const R: usize, const L: usize, const B: usize> {
+pub struct Detector<
+    const W: usize,
+    const R: usize,
+    const L: usize,
+    const B: usize,
+    const RING: usize = { ridge::RING },
+> {
     config: Config,
     auto: AutoParams,
     labeler: Labeler<R, L, B>,
     profile: LineProfile<W>,
+    /// The row being emitted; with a ridge, first the laser-off scores.
     scores: [u8; W],
-    ambient: [u8; W],
-    /// The last `2·ridge + 1` rows of scores, by `(y − top) % RING`.
+    /// The last `2·ridge + 1` rows of scores, by `(y − top) % RING`;
+    /// without a ridge, row 0 holds the laser-off scores.
     ring: [[u8; W]; RING],
     runs: Vec<Run, R>,
     peaks: [u8; W],
@@ -146,18 +158,28 @@ pub struct Detector<const W: usize, const R: usize, const L: usize, const B: usi
     flags: FrameFlags,
 }
 
-impl<const W: usize, const R: usize, const L: usize, const B: usize> Detector<W, R, L, B> {
+impl<const W: usize, const R: usize, const L: usize, const B: usize, const RING: usize>
+    Detector<W, R, L, B, RING>
+{
     /// A detector for frames described by `config`.
     pub fn new(config: Config) -> Result<Self, ConfigError> {
-        const { assert!(W > 0 && W <= u16::MAX as usize, "W must be in 1..=65535") };
+        const {
+            assert!(W > 0 && W <= u16::MAX as usize, "W must be in 1..=65535");
+            assert!(RING > 0, "RING must be at least 1");
+        };
         config.validate(W)?;
+        if ridge::ring_rows(config.ridge) > RING {
+            return Err(ConfigError::RidgeRing {
+                ridge: config.ridge,
+                max: ((RING - 1) / 2).min(ridge::MAX_DISTANCE as usize) as u8,
+            });
+        }
         let mut d = Detector {
             config,
             auto: AutoParams::default(),
             labeler: Labeler::new(config.width, config.connectivity, config.area_filter()),
             profile: LineProfile::new(),
             scores: [0; W],
-            ambient: [0; W],
             ring: [[0; W]; RING],
             runs: Vec::new(),
             peaks: [0; W],
@@ -248,17 +270,22 @@ impl<const W: usize, const R: usize, const L: usize, const B: usize> Detector<W,
         let c = self.config;
         let d = c.ridge as u16;
         let top = c.stripe.start;
-        let dst = if d == 0 {
-            &mut self.scores[..w]
+        // The laser-off scores go where nothing is kept: the ridge
+        // overwrites `scores` later; without a ridge the ring is unused.
+        let (dst, ambient) = if d == 0 {
+            (&mut self.scores[..w], &mut self.ring[0][..w])
         } else {
-            &mut self.ring[(y - top) as usize % RING][..w]
+            (
+                &mut self.ring[(y - top) as usize % RING][..w],
+                &mut self.scores[..w],
+            )
         };
         if let Some(off) = off {
-            pixel::score_row(c.format, c.channel, off, &mut self.ambient[..w])?;
+            pixel::score_row(c.format, c.channel, off, ambient)?;
         }
         pixel::score_row(c.format, c.channel, row, dst)?;
         if off.is_some() {
-            pixel::subtract_ambient(dst, &self.ambient[..w]);
+            pixel::subtract_ambient(dst, ambient);
         }
         smooth::smooth_row(dst, c.smooth);
         if d == 0 {
@@ -559,6 +586,40 @@ mod tests {
             d.process_frame(&[0; 100], 16, false),
             Err(FrameError::ShortFrame { .. })
         ));
+    }
+
+    /// The ring sized for the ridge: a smaller one is a configuration
+    /// error naming the ridge, never a panic; `2d + 1` rows give the same
+    /// results as the default 31.
+    #[test]
+    fn the_ring_must_hold_the_ridge() {
+        let mut c = gray_config(16, 12);
+        c.ridge = 3;
+        assert_eq!(
+            Detector::<16, 8, 16, 8, 6>::new(c).err(),
+            Some(ConfigError::RidgeRing { ridge: 3, max: 2 })
+        );
+        assert_eq!(ConfigError::RidgeRing { ridge: 3, max: 2 }.field(), "ridge");
+        let mut frame = [20u8; 16 * 12];
+        frame[5 * 16..6 * 16].fill(200);
+        frame[9 * 16..9 * 16 + 8].fill(120);
+        let mut tight = Detector::<16, 8, 16, 8, 7>::new(c).unwrap();
+        let mut wide = Small::new(c).unwrap();
+        assert_eq!(
+            tight.process_frame(&frame, 16, false),
+            wide.process_frame(&frame, 16, false)
+        );
+        assert_eq!(tight.blobs(), wide.blobs());
+        // Without a ridge one row suffices, laser-off frame included.
+        c.ridge = 0;
+        let off = [20u8; 16 * 12];
+        let mut one = Detector::<16, 8, 16, 8, 1>::new(c).unwrap();
+        let mut wide = Small::new(c).unwrap();
+        assert_eq!(
+            one.process_frame_minus(&frame, &off, 16, false),
+            wide.process_frame_minus(&frame, &off, 16, false)
+        );
+        assert_eq!(one.blobs(), wide.blobs());
     }
 
     #[test]

@@ -20,14 +20,21 @@
 //!
 //! Streaming costs latency, not passes: row `y` is known once row `y + d`
 //! has arrived, so the detector keeps the last `2d + 1` rows of scores in a
-//! ring of [`RING`] rows and emits each row `d` rows late, the last `d` at
-//! the end of the frame.
+//! ring (its `RING` parameter, [`RING`] rows by default) and emits each row
+//! `d` rows late, the last `d` at the end of the frame.
 
 /// Largest ridge distance accepted ([`crate::Config::ridge`]).
 pub const MAX_DISTANCE: u8 = 15;
 
-/// Rows in the detector's ring: `2 · MAX_DISTANCE + 1`.
-pub const RING: usize = 2 * MAX_DISTANCE as usize + 1;
+/// Rows in the detector's ring by default: `2 · MAX_DISTANCE + 1`, enough
+/// for every ridge distance.
+pub const RING: usize = ring_rows(MAX_DISTANCE);
+
+/// Rows of scores a ridge distance `d` keeps: `2d + 1` (the row `d` above,
+/// the centre, the row just arrived `d` below, and those between).
+pub const fn ring_rows(d: u8) -> usize {
+    2 * d as usize + 1
+}
 
 /// `out = centre − max(above, below)` per pixel, saturating; a missing
 /// neighbour is left out (both missing: `out = centre`).
