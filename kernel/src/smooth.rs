@@ -55,22 +55,34 @@ pub fn smooth_row(scores: &mut [u8], window: u8) {
 /// taps' bookkeeping unrolled; 5 % fewer instructions than one loop for
 /// all levels).
 fn smooth_row_levels(scores: &mut [u8], window: u8, level: usize) {
+    smooth_row_levels_in::<BLOCK>(scores, window, level);
+}
+
+/// [`smooth_row_levels`] in blocks of `BLK` pixels (64 or 128).
+fn smooth_row_levels_in<const BLK: usize>(scores: &mut [u8], window: u8, level: usize) {
     match level {
-        0 => smooth_row_at::<0>(scores, window),
-        1 => smooth_row_at::<1>(scores, window),
-        2 => smooth_row_at::<2>(scores, window),
-        _ => smooth_row_at::<3>(scores, window),
+        0 => smooth_row_at::<0, BLK>(scores, window),
+        1 => smooth_row_at::<1, BLK>(scores, window),
+        2 => smooth_row_at::<2, BLK>(scores, window),
+        _ => smooth_row_at::<3, BLK>(scores, window),
     }
 }
 
-/// Pixels per block of the vectorised path.
+/// Pixels per block of the vectorised path: the block's sums stay in
+/// registers while its taps are added (x86-64 has 16 vector registers, 8
+/// of them for 64 sums; aarch64 has 32, and 128 pixels a block cost it 4 %
+/// fewer instructions in the smoothing, x86-64 6 % more).
+#[cfg(target_arch = "aarch64")]
+pub const BLOCK: usize = 128;
+/// Pixels per block of the vectorised path (see the aarch64 value).
+#[cfg(not(target_arch = "aarch64"))]
 pub const BLOCK: usize = 64;
-/// Widened scores a block needs: the block and the window's reach (at most
-/// 30 more).
-const SPAN: usize = BLOCK + 32;
-/// Each level's array: `SPAN` and room for the shifted read of the next
-/// level (entries past `SPAN` stay zero).
-const PAD: usize = SPAN + 8;
+/// The largest block the code serves (the tests run both sizes).
+const MAX_BLOCK: usize = 128;
+/// Each level's array for the largest block: the block, the window's
+/// reach (at most 30 more; 32) and room for the shifted read of the next
+/// level (entries past the block's span stay zero).
+const MAX_PAD: usize = MAX_BLOCK + 32 + 8;
 /// Highest level of pair sums (sums of `2^MAX_LEVEL` scores).
 const MAX_LEVEL: usize = 3;
 
@@ -117,8 +129,9 @@ fn mean16(sum: u16, half: u16, r_hi: u16, r_lo: u16) -> u8 {
     (q >> 2) as u8
 }
 
-/// [`smooth_row`] with sums of up to `2^LEVEL` scores.
-fn smooth_row_at<const LEVEL: usize>(scores: &mut [u8], window: u8) {
+/// [`smooth_row`] with sums of up to `2^LEVEL` scores, in blocks of
+/// `BLK` pixels.
+fn smooth_row_at<const LEVEL: usize, const BLK: usize>(scores: &mut [u8], window: u8) {
     if window <= 1 || window > MAX_WINDOW || window.is_multiple_of(2) || scores.len() < 2 {
         return;
     }
@@ -133,6 +146,11 @@ fn smooth_row_at<const LEVEL: usize>(scores: &mut [u8], window: u8) {
         assert!(LEVEL <= MAX_LEVEL);
         LEVEL
     };
+    const { assert!(BLK == 64 || BLK == 128) };
+    // The block's widened scores and their window's reach; each level's
+    // array in `lv`.
+    let span = BLK + 32;
+    let pad = span + 8;
     // The clipped ends, from the original scores; written last.
     let mut left = [0u8; 16];
     let mut right = [0u8; 16];
@@ -145,57 +163,57 @@ fn smooth_row_at<const LEVEL: usize>(scores: &mut [u8], window: u8) {
     let full = recip(k as u32);
     // `full < 2^17`: its high and low 16 bits for `mean16`.
     let (r_hi, r_lo) = ((full >> 16) as u16, full as u16);
-    // The taps: where each starts in `lv` (level · PAD + offset into the
+    // The taps: where each starts in `lv` (level · pad + offset into the
     // block's window).
     let mut tap = [0u16; 32];
     let mut n = 0;
     let mut off = 0usize;
     for _ in 0..k >> level {
-        tap[n] = (level * PAD + off) as u16;
+        tap[n] = (level * pad + off) as u16;
         n += 1;
         off += 1 << level;
     }
     for b in (0..level).rev() {
         if k & (1 << b) != 0 {
-            tap[n] = (b * PAD + off) as u16;
+            tap[n] = (b * pad + off) as u16;
             n += 1;
             off += 1 << b;
         }
     }
     // `lv[i]` (level 0) is the original score `x0 - half + i` (zero past
-    // the row); `lv[b · PAD + i]` the sum of `2^b` of them from `i`. In
+    // the row); `lv[b · pad + i]` the sum of `2^b` of them from `i`. In
     // place: a block overwrites scores its successor still needs, which
     // level 0 carries.
-    let mut lv = [0u16; PAD * (MAX_LEVEL + 1)];
-    widen(&mut lv[..SPAN], &scores[..SPAN.min(w)]);
+    let mut lv = [0u16; MAX_PAD * (MAX_LEVEL + 1)];
+    widen(&mut lv[..span], &scores[..span.min(w)]);
     let end = w - half;
     let mut x0 = half;
     loop {
         for b in 1..=level {
-            let (lo, hi) = lv.split_at_mut(b * PAD);
-            let src = &lo[(b - 1) * PAD..];
+            let (lo, hi) = lv.split_at_mut(b * pad);
+            let src = &lo[(b - 1) * pad..];
             let sh = 1 << (b - 1);
-            for ((d, &a), &c) in hi[..SPAN]
+            for ((d, &a), &c) in hi[..span]
                 .iter_mut()
-                .zip(&src[..SPAN])
-                .zip(&src[sh..sh + SPAN])
+                .zip(&src[..span])
+                .zip(&src[sh..sh + span])
             {
                 *d = a + c;
             }
         }
-        let mut acc = [0u16; BLOCK];
+        let mut acc = [0u16; BLK];
         for &t in &tap[..n] {
             let t = t as usize;
-            let Some(src) = lv.get(t..t + BLOCK) else {
-                break; // never: an offset + BLOCK <= k - 1 + BLOCK < SPAN
+            let Some(src) = lv.get(t..t + BLK) else {
+                break; // never: an offset + BLK <= k - 1 + BLK < span
             };
             for (a, &v) in acc.iter_mut().zip(src) {
                 *a += v;
             }
         }
-        let len = (end - x0).min(BLOCK);
-        if len == BLOCK {
-            means(&mut scores[x0..x0 + BLOCK], &acc, half as u16, r_hi, r_lo);
+        let len = (end - x0).min(BLK);
+        if len == BLK {
+            means(&mut scores[x0..x0 + BLK], &acc, half as u16, r_hi, r_lo);
         } else {
             means(&mut scores[x0..x0 + len], &acc, half as u16, r_hi, r_lo);
         }
@@ -203,14 +221,14 @@ fn smooth_row_at<const LEVEL: usize>(scores: &mut [u8], window: u8) {
         if x0 >= end {
             break;
         }
-        // The next block's window starts `BLOCK` further on: keep the
+        // The next block's window starts `BLK` further on: keep the
         // widened scores it shares with this one, widen the rest (not
         // overwritten yet: they start at `x0 - half + 32 >= x0`).
-        lv.copy_within(BLOCK..SPAN, 0);
-        let from = x0 - half + (SPAN - BLOCK);
-        let dst = &mut lv[SPAN - BLOCK..SPAN];
-        if from + BLOCK <= w {
-            widen(dst, &scores[from..from + BLOCK]);
+        lv.copy_within(BLK..span, 0);
+        let from = x0 - half + (span - BLK);
+        let dst = &mut lv[span - BLK..span];
+        if from + BLK <= w {
+            widen(dst, &scores[from..from + BLK]);
         } else {
             widen(dst, &scores[from.min(w)..]);
         }
@@ -382,10 +400,14 @@ mod tests {
             smooth_row_sliding(&mut slow, window);
             prop_assert_eq!(&fast, &slow);
             // Every level of pair sums, not only the one `levels` picks.
+            // and both block sizes (aarch64 uses 128).
             for level in 0..=MAX_LEVEL {
                 let mut fast = src.clone();
-                smooth_row_levels(&mut fast, window, level);
-                prop_assert_eq!(&fast, &slow, "level {}", level);
+                smooth_row_levels_in::<64>(&mut fast, window, level);
+                prop_assert_eq!(&fast, &slow, "level {} block 64", level);
+                let mut fast = src.clone();
+                smooth_row_levels_in::<128>(&mut fast, window, level);
+                prop_assert_eq!(&fast, &slow, "level {} block 128", level);
             }
         }
     }
@@ -400,14 +422,20 @@ mod tests {
             })
             .collect();
         for window in (3..=31).step_by(2) {
-            for len in (2..200).chain([255, 256, 257, 640, 700]) {
+            for len in (2..300).chain([383, 384, 385, 640, 700]) {
                 let mut fast = src[..len].to_vec();
                 let mut slow = fast.clone();
                 smooth_row_sliding(&mut slow, window);
                 for level in 0..=MAX_LEVEL {
                     let mut fast = src[..len].to_vec();
-                    smooth_row_levels(&mut fast, window, level);
+                    smooth_row_levels_in::<64>(&mut fast, window, level);
                     assert_eq!(fast, slow, "len {len} window {window} level {level}");
+                    let mut fast = src[..len].to_vec();
+                    smooth_row_levels_in::<128>(&mut fast, window, level);
+                    assert_eq!(
+                        fast, slow,
+                        "len {len} window {window} level {level} block 128"
+                    );
                 }
                 smooth_row(&mut fast, window);
                 assert_eq!(fast, slow, "len {len} window {window}");
