@@ -48,9 +48,45 @@ impl Histogram {
     }
 
     /// Adds every score of a row.
+    ///
+    /// On aarch64 (and the microcontrollers) eight scores come from one
+    /// 64-bit load and are taken apart with shifts: a byte load per score
+    /// was a third of the loop (aarch64: 6 instructions per score, now
+    /// about 4; the whole default pipeline 4.5 % fewer). x86-64 loads a
+    /// byte into an index in one instruction, and the shifts cost it 1.6 %
+    /// more, so it counts byte by byte. The counts are the same (tested
+    /// against one [`add`](Self::add) per score, both ways).
     #[inline]
     pub fn add_row(&mut self, scores: &[u8]) {
+        #[cfg(target_arch = "x86_64")]
+        self.add_bytes(scores);
+        #[cfg(not(target_arch = "x86_64"))]
+        self.add_words(scores);
+    }
+
+    #[inline]
+    #[cfg_attr(not(any(test, target_arch = "x86_64")), allow(dead_code))]
+    fn add_bytes(&mut self, scores: &[u8]) {
         for &s in scores {
+            self.bins[s as usize] += 1;
+        }
+        self.total = self.total.saturating_add(scores.len() as u32);
+    }
+
+    #[inline]
+    #[cfg_attr(all(not(test), target_arch = "x86_64"), allow(dead_code))]
+    fn add_words(&mut self, scores: &[u8]) {
+        let mut words = scores.chunks_exact(8);
+        for c in &mut words {
+            let Ok(b) = <[u8; 8]>::try_from(c) else {
+                continue; // never: chunks of 8
+            };
+            let w = u64::from_le_bytes(b);
+            for i in 0..8 {
+                self.bins[((w >> (8 * i)) & 0xff) as usize] += 1;
+            }
+        }
+        for &s in words.remainder() {
             self.bins[s as usize] += 1;
         }
         self.total = self.total.saturating_add(scores.len() as u32);
@@ -131,6 +167,7 @@ pub fn median_of(peaks: &[u8]) -> u8 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    extern crate std;
 
     #[test]
     fn quantiles() {
@@ -141,6 +178,32 @@ mod tests {
         assert_eq!(h.quantile(1.0), 10);
         assert_eq!(h.quantile(0.0), 1);
         assert_eq!(Histogram::new().quantile(0.5), 0);
+    }
+
+    #[test]
+    fn add_row_counts_as_one_add_per_score() {
+        let mut seed = 7u32;
+        for len in [0usize, 1, 7, 8, 9, 15, 16, 17, 640, 643] {
+            let row: std::vec::Vec<u8> = (0..len)
+                .map(|_| {
+                    seed = seed.wrapping_mul(1_103_515_245).wrapping_add(12345);
+                    // Mostly zeros and small values, as ridge scores are.
+                    match seed >> 29 {
+                        0..=3 => 0,
+                        4..=6 => (seed >> 20) as u8 % 16,
+                        _ => (seed >> 16) as u8,
+                    }
+                })
+                .collect();
+            let (mut a, mut b, mut c) = (Histogram::new(), Histogram::new(), Histogram::new());
+            a.add_words(&row);
+            c.add_bytes(&row);
+            for &s in &row {
+                b.add(s);
+            }
+            assert_eq!((a.bins, a.total), (b.bins, b.total), "len {len}");
+            assert_eq!((c.bins, c.total), (b.bins, b.total), "len {len}");
+        }
     }
 
     #[test]
