@@ -59,12 +59,22 @@ fn smooth_row_levels(scores: &mut [u8], window: u8, level: usize) {
 }
 
 /// [`smooth_row_levels`] in blocks of `BLK` pixels (64 or 128).
+///
+/// Four copies of the loop are 13 KB of Thumb code where one is 3 KB, and
+/// a microcontroller has no vector unit for them to pay off: there every
+/// window takes sums of four (any level is exact).
 fn smooth_row_levels_in<const BLK: usize>(scores: &mut [u8], window: u8, level: usize) {
+    #[cfg(any(test, target_arch = "x86_64", target_arch = "aarch64"))]
     match level {
         0 => smooth_row_at::<0, BLK>(scores, window),
         1 => smooth_row_at::<1, BLK>(scores, window),
         2 => smooth_row_at::<2, BLK>(scores, window),
         _ => smooth_row_at::<3, BLK>(scores, window),
+    }
+    #[cfg(not(any(test, target_arch = "x86_64", target_arch = "aarch64")))]
+    {
+        let _ = level;
+        smooth_row_at::<2, BLK>(scores, window);
     }
 }
 
