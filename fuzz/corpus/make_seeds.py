@@ -152,8 +152,11 @@ def fb_seeds():
         fb(f"{nm}_stride_plus3", fmt, RED if fmt else LUMA, w, h, 0, 255, 3, 60, 2, f)
         fb(f"{nm}_truncated_last_row", fmt, LUMA, w, h, 0, 255, 3, 60, 0, f[: (rb + 3) * (h - 1) + rb - 1])
         fb(f"{nm}_stride_short", fmt, LUMA, w, h, 0, 255, -1, 60, 0, f)
-    # Tall narrow frames, bytes cycled: the u32 overflow of the line profile.
+    # Tall narrow frames, bytes cycled: the u32 overflow of the line profile
+    # (6000 rows overflowed it once; a stripe now takes at most 4096 rows,
+    # and 4096 saturated rows must not overflow).
     fb("gray_tall_6000_saturated", GRAY, LUMA, 1, 6000, 0, 255, 0, 0, 1, [255])
+    fb("gray_tall_4096_saturated", GRAY, LUMA, 1, 4096, 0, 255, 0, 0, 1, [255])
     fb("yuyv_tall_odd", YUYV, CR, 3, 4000, 0, 255, 0, 0, 1 | 2, [200, 90, 200, 250])
     fb("rgb_laser_off_auto", RGB, REDNESS, 12, 8, 64, 230, 0, 255, 4 | 2, encode(laser_frame(12, 8, 5), RGB))
     fb("height_max", GRAY, LUMA, 2, 65535, 0, 255, 0, 9, 1, [1, 2, 3])

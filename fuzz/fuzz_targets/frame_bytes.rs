@@ -159,9 +159,16 @@ fuzz_target!(|data: &[u8]| {
         return protocol(cfg, bytes);
     }
     let Ok(mut d) = Det::new(cfg) else {
-        // Only a width beyond the capacity, a zero size or the largest
-        // height may be refused here.
-        assert!(width == 0 || width as usize > W || height == 0 || height == u16::MAX);
+        // Only a width beyond the capacity, a zero size, the largest
+        // height or a stripe taller than the line profile takes may be
+        // refused here.
+        assert!(
+            width == 0
+                || width as usize > W
+                || height == 0
+                || height == u16::MAX
+                || cfg.stripe.len() > laserline_kernel::line::MAX_ROWS
+        );
         return;
     };
     let rb = row_bytes(format, width as usize);

@@ -178,14 +178,25 @@ impl DetectArgs {
         self.validate()?;
         let (w, h) = (to_u16("width", width)?, to_u16("height", height)?);
         let mut c = Config::new(w, h, format);
+        // The kernel takes at most `MAX_ROWS` stripe rows (its line
+        // profile's 32-bit sums): more is an error naming the flag; the
+        // whole-frame stripe that stands in before `auto` has found the
+        // band stops there.
+        let max_rows = laserline_kernel::line::MAX_ROWS;
         c.stripe = match stripe {
             Some(s) => s,
-            None if self.stripe_is_auto() => Span::new(0, h),
+            None if self.stripe_is_auto() => Span::new(0, h.min(max_rows)),
             None => {
                 let (a, b) = parse_fractions("stripe", &self.stripe)?;
                 Span::from_fractions(a, b, h).context("--stripe: empty for this frame")?
             }
         };
+        if c.stripe.len() > max_rows {
+            bail!(
+                "--stripe: {} rows of this {h}-row frame; the kernel takes at most {max_rows}",
+                c.stripe.len()
+            );
+        }
         let (a, b) = parse_fractions("corridor", &self.corridor)?;
         c.corridor = Span::from_fractions(a, b, w).context("--corridor: empty for this frame")?;
         c.channel = parse_channel(&self.channel)?;

@@ -226,6 +226,31 @@ fn stripe_with_top_not_above_bottom() {
     bad_option(&["--stripe", "0.5:0.5"], "--stripe");
 }
 
+/// The kernel's line profile takes at most 4096 stripe rows (its sums are
+/// 32-bit): a taller stripe is an error naming the flag, not a kernel
+/// refusal or an overflow; 4096 rows of the same frame work.
+#[test]
+fn stripe_taller_than_the_kernel_takes() {
+    let dir = tempfile::tempdir().unwrap();
+    let tall = write_image(
+        dir.path(),
+        "tall.png",
+        &good_image(4, 5000),
+        ImageFormat::Png,
+    );
+    let out = laserline(&["replay", "--stripe", "0:1", p(&tall)]);
+    assert_ne!(out.code, 0);
+    assert!(out.frames.is_empty(), "{:?}", out.frames);
+    assert!(
+        out.stderr.contains("--stripe") && out.stderr.contains("4096"),
+        "{}",
+        out.stderr
+    );
+    let out = laserline(&["replay", "--stripe", "0.1808:1", p(&tall)]);
+    assert_eq!(out.code, 0, "{}", out.stderr);
+    assert_eq!(out.frames.len(), 1);
+}
+
 #[test]
 fn corridor_outside_the_frame() {
     bad_option(&["--corridor", "0.5:1.5"], "--corridor");
