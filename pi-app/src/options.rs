@@ -145,7 +145,9 @@ impl DetectArgs {
         if self.min_area < 0 {
             bail!("--min-area {}: must be >= 0", self.min_area);
         }
-        if !(self.max_area > 0.0 && self.max_area <= 1.0) {
+        // Judged as the kernel will see it: a tiny fraction is 0 in f32.
+        let max_area = self.max_area as f32;
+        if !(max_area > 0.0 && max_area <= 1.0) {
             bail!("--max-area {}: must be a fraction in (0, 1]", self.max_area);
         }
         if self.connectivity != 4 && self.connectivity != 8 {

@@ -218,6 +218,8 @@ fn bad_option(args: &[&str], field: &str) {
 fn negative_area() {
     bad_option(&["--min-area", "-5"], "--min-area");
     bad_option(&["--max-area", "-0.1"], "--max-area");
+    // Positive, but 0 once it is the kernel's f32 (found by fuzzing).
+    bad_option(&["--max-area", "4e-130"], "--max-area");
 }
 
 #[test]
