@@ -19,6 +19,11 @@
 #
 #   FUZZ_TOOLCHAIN=stable|nightly|<rustup toolchain>  force a toolchain
 #   FUZZ_SANITIZER=address|none|...   cargo fuzz -s (default address)
+#   FUZZ_SEED=N   libFuzzer's -seed (default 1). A fixed seed makes the run
+#                 a prefix of the same mutation sequence: a CI machine that
+#                 runs fewer executions than a clean local run cannot find
+#                 what the local run did not. FUZZ_SEED=0 draws a new seed
+#                 (deeper exploration, for a run that does not gate).
 set -uo pipefail
 secs="${1:-30}"
 cd "$(dirname "$0")"
@@ -59,7 +64,7 @@ for t in $targets; do
     # bounded at 512 MiB per frame. -timeout: one input takes microseconds,
     # so 30 s is a hang (the robot's watchdog would fire), not a slow machine.
     "${cargo[@]}" fuzz run -s "$sanitizer" "$t" "$scratch/$t" "corpus/$t" -- \
-        -max_total_time="$secs" -timeout=30 -rss_limit_mb=2048 \
+        -max_total_time="$secs" -timeout=30 -rss_limit_mb=2048 -seed="${FUZZ_SEED:-1}" \
         -print_final_stats=1 >"$log" 2>&1
     rc=$?
     execs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' | tail -1)
