@@ -69,6 +69,8 @@ pub const PRIOR_BAND: f32 = 0.04;
 pub struct Product {
     params: SteeringParams,
     corridor: (f32, f32),
+    /// Stripe rows as fractions of the height; `None`: the kernel's default.
+    stripe: Option<(f32, f32)>,
     detector: Option<(Box<SimDetector>, (u32, u32, PixelFormat))>,
     steering: Box<SimSteering>,
 }
@@ -80,6 +82,7 @@ impl Product {
         Product {
             params,
             corridor,
+            stripe: None,
             detector: None,
             steering: Box::new(SimSteering::new(params)),
         }
@@ -102,7 +105,10 @@ impl Product {
     /// measured once, by the product itself, on a clear level floor (the
     /// same rig and room, nothing on the floor, no tilt), and given to the
     /// steering as its prior, per column, with a band of [`PRIOR_BAND`] of
-    /// the height.
+    /// the height; and the stripe set to the band `laserline calibrate
+    /// stripe` prints for that frame (the line's rows on the whole frame, 5 %
+    /// of the height either side), as docs/DEPLOY.md has the owner do: the
+    /// kernel's default 70–90 % cuts off the ends of a pipe's curved line.
     /// Returns `None` when the calibration frame shows too little line.
     pub fn calibrated_for_scene(scene: &Scene) -> Option<Product> {
         let mut cal = scene.clone();
@@ -111,6 +117,19 @@ impl Product {
         cal.rig.pitch = 0.0;
         let frame = crate::sim::render(&cal);
         let mut p = Product::for_scene(scene);
+        // The band `calibrate stripe` prints: the line's rows (2nd to 98th
+        // percentile) on the whole frame, 5 % of the height either side.
+        p.stripe = Some((0.0, 1.0));
+        p.calibrate(&frame, PRIOR_BAND * scene.height as f32).ok()?;
+        let h = scene.height as f32;
+        let mut rows: Vec<f32> = (0..scene.width as u16)
+            .filter_map(|x| p.prior_row(x))
+            .collect();
+        rows.sort_by(f32::total_cmp);
+        let q = |f: f32| rows[((rows.len() - 1) as f32 * f).round() as usize];
+        let top = ((q(0.02) - 0.05 * h).floor().max(0.0)) / h;
+        let bottom = ((q(0.98) + 1.0 + 0.05 * h).ceil().min(h)) / h;
+        p.stripe = Some((top, bottom));
         p.calibrate(&frame, PRIOR_BAND * scene.height as f32).ok()?;
         Some(p)
     }
@@ -145,6 +164,9 @@ impl Product {
         );
         let mut c = Config::new(w, h, frame.format);
         c.corridor = Span::from_fractions(self.corridor.0, self.corridor.1, w)?;
+        if let Some((a, b)) = self.stripe {
+            c.stripe = Span::from_fractions(a, b, h)?;
+        }
         Some(c)
     }
 }

@@ -9,8 +9,8 @@
 //! false turn ≤ 3 % of clear scenes, direction right in ≥ 95 % of blocked
 //! scenes with a clearly freer side. They are printed with the table, met
 //! or not. What is asserted is a floor under today's measurement (seed 1,
-//! 500 scenes: calibrated false forward 2.0 %, false turn 4.6 %, direction
-//! 92.4 %), so that no change makes it worse unnoticed, and that ours beats
+//! 500 scenes: calibrated false forward 2.0 %, false turn 3.6 %, direction
+//! 94.8 %), so that no change makes it worse unnoticed, and that ours beats
 //! the thesis on the same scenes on every count. The misses that remain
 //! are listed; most are walls as wide as the view that sit where a pitched
 //! floor could, obstacles that move the line by about the tolerance (a box
@@ -31,8 +31,8 @@ const SCENES: u64 = 500;
 
 /// Regression floors for the calibrated product (see the module docs).
 const MAX_FALSE_FORWARD: f64 = 0.03;
-const MAX_FALSE_TURN: f64 = 0.05;
-const MIN_DIRECTION: f64 = 0.90;
+const MAX_FALSE_TURN: f64 = 0.045;
+const MIN_DIRECTION: f64 = 0.92;
 
 fn line(name: &str, t: &Tally) -> String {
     format!(
