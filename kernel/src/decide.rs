@@ -309,7 +309,10 @@ enum Class {
 ///    ([`Steering::set_prior`]) the floor is that shape moved by a straight
 ///    correction within the band (pitch in the middle, roll at the ends):
 ///    the best-supported one, unless a farther one closer to the
-///    calibration has support of its own (the floor beside a wide box).
+///    calibration has support of its own (the floor beside a wide box), or
+///    another one has support of its own on both sides of everything the
+///    best one explains, and is farther (the floor around a box) or closer
+///    to the calibration (the floor around a hole).
 /// 3. **Columns** are floor (within the tolerance of the floor line, or
 ///    with the column's runner-up segment on it, at least half as bright),
 ///    obstacle (nearer), hole (farther) or missing (hole: never driven into).
@@ -866,7 +869,10 @@ fn fit_floor(
         if pick == main {
             let mut most = 0usize;
             for &(n, c) in cands.iter() {
-                if n > most && farther(&c, &main) && own(&c) >= good && brackets(&c) {
+                // Farther: the floor around a box. Nearer and closer to the
+                // calibration: the floor around a hole.
+                let side = farther(&c, &main) || dev(&c) + tol < dev(&main);
+                if n > most && side && own(&c) >= good && brackets(&c) {
                     (most, pick) = (n, c);
                 }
             }
@@ -1367,6 +1373,17 @@ mod tests {
         let f = frame(|x| if x >= 45 { Some(30) } else { Some(34) });
         let v = raw_verdict(&f, &mut calibrated(31.0, 4.5));
         assert_eq!(v.decision, Decision::Forward, "{v:?}");
+        assert_eq!(v.gaps.first().map(|g| g.kind), Some(GapKind::Hole), "{v:?}");
+    }
+
+    #[test]
+    fn floor_on_both_sides_of_a_wide_hole_is_the_floor() {
+        // Calibrated at row 31; the floor is there on both sides of a hole
+        // whose bottom shows the line 4 rows farther (down), over more
+        // columns than the floor.
+        let f = lifted(45..155, 34, 30);
+        let v = raw_verdict(&f, &mut calibrated(31.0, 4.5));
+        assert!(v.corridor_blocked, "{v:?}");
         assert_eq!(v.gaps.first().map(|g| g.kind), Some(GapKind::Hole), "{v:?}");
     }
 
