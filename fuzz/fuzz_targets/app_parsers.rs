@@ -142,9 +142,25 @@ fn image_bytes(data: &[u8]) {
     let d = Cli::try_parse_from(["laserline", "--min-area", "1"])
         .unwrap()
         .detect;
-    let Ok(cfg) = d.config(frame.width, frame.height, frame.format, None) else {
-        assert!(frame.width > u16::MAX as u32 || frame.height > u16::MAX as u32);
-        return;
+    let cfg = match d.config(frame.width, frame.height, frame.format, None) {
+        Ok(cfg) => cfg,
+        Err(e) => {
+            // Refused only when the frame is too large for the kernel: a
+            // side over 65535, or the default stripe (20 % of the height)
+            // over the line profile's 4096 rows, an error naming --stripe.
+            let e = e.to_string();
+            assert!(
+                frame.width > u16::MAX as u32
+                    || frame.height > u16::MAX as u32
+                    || (e.starts_with("--stripe")
+                        && frame.height as usize * 2
+                            >= 10 * (laserline_kernel::line::MAX_ROWS as usize - 1)),
+                "{}x{}: options refused a decoded frame: {e}",
+                frame.width,
+                frame.height
+            );
+            return;
+        }
     };
     let Ok(mut det) = AppDetector::new(cfg) else {
         return;
