@@ -858,7 +858,8 @@ fn fit_floor(
         // two holes).
         let brackets = |c: &FloorLine| {
             let on = |x: &u16| rel(*x).is_some_and(|r| libm::fabsf(r - c.row(*x as f32)) <= tol);
-            (0..first).filter(on).count() >= good && (last + 1..width).filter(on).count() >= good
+            (0..first).filter(on).count() >= good
+                && (last.saturating_add(1)..width).filter(on).count() >= good
         };
         let mut pick = main;
         for &(n, c) in cands.iter() {
