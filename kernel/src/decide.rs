@@ -452,7 +452,7 @@ impl<const W: usize> Steering<W> {
         for x in 0..width {
             let row = profile.at(x).and_then(|pt| {
                 let lo = x.saturating_sub(2);
-                let hi = (x + 2).min(width - 1);
+                let hi = x.saturating_add(2).min(width - 1);
                 (lo..=hi)
                     .filter(|&n| n != x)
                     .filter_map(|n| profile.at(n))
@@ -700,7 +700,7 @@ const THICK_MARGIN: u32 = 3;
 /// runner-up) within 1.5 rows of `row`: the line goes on, noise does not.
 fn continues<const W: usize>(profile: &LineProfile<W>, x: u16, width: u16, row: f32) -> bool {
     let lo = x.saturating_sub(2);
-    let hi = (x + 2).min(width.saturating_sub(1));
+    let hi = x.saturating_add(2).min(width.saturating_sub(1));
     (lo..=hi).filter(|&n| n != x).any(|n| {
         [profile.at(n), profile.second(n)]
             .into_iter()
