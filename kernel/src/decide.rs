@@ -848,19 +848,6 @@ fn fit_floor(
                 })
                 .count()
         };
-        // The columns `main` explains, first to last.
-        let explained = |x: u16| rel(x).is_some_and(|r| libm::fabsf(r - main.row(x as f32)) <= tol);
-        let first = (0..width).find(|&x| explained(x)).unwrap_or(0);
-        let last = (0..width).rev().find(|&x| explained(x)).unwrap_or(width);
-        // Whether `c` has support of its own on both sides of everything
-        // `main` explains: floor on either side of a raised stretch is the
-        // floor around a box (a robot does not stand on a bridge between
-        // two holes).
-        let brackets = |c: &FloorLine| {
-            let on = |x: &u16| rel(*x).is_some_and(|r| libm::fabsf(r - c.row(*x as f32)) <= tol);
-            (0..first).filter(on).count() >= good
-                && (last.saturating_add(1)..width).filter(on).count() >= good
-        };
         let mut pick = main;
         for &(n, c) in cands.iter() {
             if n >= good && farther(&c, &main) && dev(&c) < dev(&pick) && own(&c) >= good {
@@ -868,18 +855,32 @@ fn fit_floor(
             }
         }
         if pick == main {
+            // The columns `main` explains, first to last.
+            let explained =
+                |x: u16| rel(x).is_some_and(|r| libm::fabsf(r - main.row(x as f32)) <= tol);
+            let first = (0..width).find(|&x| explained(x)).unwrap_or(0);
+            let last = (0..width).rev().find(|&x| explained(x)).unwrap_or(width);
+            // Whether `c` has support of its own on both sides of everything
+            // `main` explains: a line on either side of a stretch is the
+            // floor around something in it, box or hole (a robot does not
+            // stand on a bridge between two holes, nor between two boxes
+            // as level as a floor).
+            let brackets = |c: &FloorLine| {
+                let on =
+                    |x: &u16| rel(*x).is_some_and(|r| libm::fabsf(r - c.row(*x as f32)) <= tol);
+                (0..first).filter(on).count() >= good
+                    && (last.saturating_add(1)..width).filter(on).count() >= good
+            };
             let mut most = 0usize;
             for &(n, c) in cands.iter() {
                 // Farther: the floor around a box. Nearer and closer to the
                 // calibration: the floor around a hole.
                 let side = farther(&c, &main) || dev(&c) + tol < dev(&main);
-                if n > most && side && own(&c) >= good && brackets(&c) {
+                if n > most && side && brackets(&c) && own(&c) >= good {
                     (most, pick) = (n, c);
                 }
             }
         }
-        // First on a wider band (the candidate's slope is only as good as
-        // its two points), then on the tolerance.
         // On the tolerance from the candidate, which sits on floor points:
         // a wider first pass would take in a box face a little off the
         // floor and lift the fit toward it. A tilted floor's inliers grow
