@@ -2,17 +2,15 @@
 //! line is on the floor and on obstacles relative to the calibrated floor
 //! (debugging aid): `cargo run --release -p laserline-tests --example
 //! floor_stats -- [SCENES]`.
-use laserline_kernel::{Config, Span};
-use laserline_tests::pipeline::{SimDetector, PRIOR_BAND};
-use laserline_tests::sim::{random_scene, render, shoot, HitKind};
+use laserline_tests::pipeline::{Product, SimDetector, PRIOR_BAND};
+use laserline_tests::sim::{random_scene, render, shoot, HitKind, Scene};
 
 fn profile_of(
     frame: &laserline_tests::sim::Frame,
-    corridor: (f64, f64),
+    scene: &Scene,
 ) -> Vec<Option<(f32, u16, u8, f32)>> {
-    let (w, h) = (frame.width as u16, frame.height as u16);
-    let mut c = Config::new(w, h, frame.format);
-    c.corridor = Span::from_fractions(corridor.0 as f32, corridor.1 as f32, w).unwrap();
+    let c = Product::for_scene(scene).config(frame).unwrap();
+    let w = c.width;
     let mut d = Box::new(SimDetector::new(c).unwrap());
     let s = d.process_frame(&frame.data, frame.stride(), true).unwrap();
     let t = s.threshold as f32;
@@ -53,8 +51,8 @@ fn main() {
         cal.rig.roll = 0.0;
         cal.rig.pitch = 0.0;
         let cframe = render(&cal);
-        let cp = profile_of(&cframe, scene.corridor);
-        let fp = profile_of(&shot.frame, scene.corridor);
+        let cp = profile_of(&cframe, &scene);
+        let fp = profile_of(&shot.frame, &scene);
         let t = &shot.truth;
         let w = t.columns.len();
         let d = |x: usize| -> Option<f32> { Some(t.columns[x].floor_row? - cp[x]?.0) };

@@ -1,6 +1,5 @@
 //! Prints a simulated scene's line profile every 20 columns (debugging aid).
-use laserline_kernel::{Config, Span};
-use laserline_tests::pipeline::SimDetector;
+use laserline_tests::pipeline::{Product, SimDetector};
 use laserline_tests::sim::{random_scene, shoot};
 
 fn main() {
@@ -11,9 +10,7 @@ fn main() {
     let scene = random_scene(1, i, 640, 480);
     let shot = shoot(&scene);
     let f = &shot.frame;
-    let mut c = Config::new(640, 480, f.format);
-    c.corridor =
-        Span::from_fractions(scene.corridor.0 as f32, scene.corridor.1 as f32, 640).unwrap();
+    let c = Product::for_scene(&scene).config(f).unwrap();
     let mut d = Box::new(SimDetector::new(c).unwrap());
     let s = d.process_frame(&f.data, f.stride(), true).unwrap();
     println!(

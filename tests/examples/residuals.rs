@@ -1,7 +1,6 @@
 //! Line-row error on clear floor columns over many simulated scenes
 //! (debugging aid): percentiles of |profile row − true row|, by light.
-use laserline_kernel::{Config, Span};
-use laserline_tests::pipeline::SimDetector;
+use laserline_tests::pipeline::{Product, SimDetector};
 use laserline_tests::sim::{random_scene, shoot, HitKind};
 
 fn main() {
@@ -16,9 +15,7 @@ fn main() {
         let scene = random_scene(1, i, 640, 480);
         let shot = shoot(&scene);
         let f = &shot.frame;
-        let mut c = Config::new(640, 480, f.format);
-        c.corridor =
-            Span::from_fractions(scene.corridor.0 as f32, scene.corridor.1 as f32, 640).unwrap();
+        let mut c = Product::for_scene(&scene).config(f).unwrap();
         let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<u16>().ok());
         if let Some(v) = env("LG") {
             c.line_gap = v;

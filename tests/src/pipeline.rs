@@ -117,8 +117,10 @@ impl Product {
         cal.rig.pitch = 0.0;
         let frame = crate::sim::render(&cal);
         let mut p = Product::for_scene(scene);
-        // The band `calibrate stripe` prints: the line's rows (2nd to 98th
-        // percentile) on the whole frame, 5 % of the height either side.
+        // As `calibrate stripe` does: the floor line found on the whole
+        // frame (that is the prior), and the band it prints (the line's
+        // rows, 2nd to 98th percentile, 5 % of the height either side) as
+        // the stripe.
         p.stripe = Some((0.0, 1.0));
         p.calibrate(&frame, PRIOR_BAND * scene.height as f32).ok()?;
         let h = scene.height as f32;
@@ -130,7 +132,6 @@ impl Product {
         let top = ((q(0.02) - 0.05 * h).floor().max(0.0)) / h;
         let bottom = ((q(0.98) + 1.0 + 0.05 * h).ceil().min(h)) / h;
         p.stripe = Some((top, bottom));
-        p.calibrate(&frame, PRIOR_BAND * scene.height as f32).ok()?;
         Some(p)
     }
 
@@ -157,7 +158,9 @@ impl Product {
         &self.params
     }
 
-    fn config(&self, frame: &Frame) -> Option<Config> {
+    /// The detector configuration this pipeline uses for `frame` (its
+    /// size, the corridor, the stripe); `None` when the frame does not fit.
+    pub fn config(&self, frame: &Frame) -> Option<Config> {
         let (w, h) = (
             u16::try_from(frame.width).ok()?,
             u16::try_from(frame.height).ok()?,
