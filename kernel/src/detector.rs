@@ -287,7 +287,11 @@ impl<const W: usize, const R: usize, const L: usize, const B: usize, const RING:
         if off.is_some() {
             pixel::subtract_ambient(dst, ambient);
         }
-        smooth::smooth_row(dst, c.smooth);
+        if c.smooth > 1 {
+            // A window of one is the identity; skipping the call saves its
+            // set-up on every row (3 % of the plain pipeline's instructions).
+            smooth::smooth_row(dst, c.smooth);
+        }
         if d == 0 {
             self.emit(y, label);
         } else if y >= top + d {
@@ -404,13 +408,16 @@ impl<const W: usize, const R: usize, const L: usize, const B: usize, const RING:
             self.flags.runs_overflow = true;
         }
         // Statistics for the next frame's automatic threshold. Every row for
-        // the peaks (the line is thin), every fourth row for the histogram.
+        // the peaks (the line is thin); for the histogram, a quarter of the
+        // columns of every fourth row, the phase turning from one sampled
+        // row to the next (`Histogram::add_quarter`).
         if auto {
             for (p, &s) in self.peaks[..w].iter_mut().zip(scores) {
                 *p = (*p).max(s);
             }
-            if (y - self.config.stripe.start).is_multiple_of(4) {
-                self.hist.add_row(scores);
+            let dy = (y - self.config.stripe.start) as usize;
+            if dy.is_multiple_of(4) {
+                self.hist.add_quarter(scores, dy / 4);
             }
         }
         self.profile.push_row(y, scores, &self.runs, self.threshold);

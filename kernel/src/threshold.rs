@@ -49,47 +49,83 @@ impl Histogram {
 
     /// Adds every score of a row.
     ///
-    /// On aarch64 (and the microcontrollers) eight scores come from one
-    /// 64-bit load and are taken apart with shifts: a byte load per score
-    /// was a third of the loop (aarch64: 6 instructions per score, now
-    /// about 4; the whole default pipeline 4.5 % fewer). x86-64 loads a
-    /// byte into an index in one instruction, and the shifts cost it 1.6 %
-    /// more, so it counts byte by byte. The counts are the same (tested
-    /// against one [`add`](Self::add) per score, both ways).
+    /// A block of sixteen zero scores (the ridge's scores away from the
+    /// line: most of a stripe) is one addition. Counted one by one, equal
+    /// scores form a chain through one bin in memory, each increment
+    /// waiting for the last one's store: with the default ridge the
+    /// histogram was a quarter of the pipeline (x86-64). Other scores are
+    /// counted one by one: on aarch64 (and the microcontrollers) taken apart
+    /// from 64-bit loads with shifts (a byte load per score was a third of
+    /// the loop there), on x86-64 one byte load per score, which its
+    /// addressing does for free. The counts are the same as one
+    /// [`add`](Self::add) per score (tested).
     #[inline]
     pub fn add_row(&mut self, scores: &[u8]) {
-        #[cfg(target_arch = "x86_64")]
-        self.add_bytes(scores);
-        #[cfg(not(target_arch = "x86_64"))]
-        self.add_words(scores);
+        let mut blocks = scores.chunks_exact(16);
+        for c in &mut blocks {
+            if c.iter().all(|&s| s == 0) {
+                self.bins[0] += 16;
+            } else {
+                self.add_scattered(c);
+            }
+        }
+        self.add_scattered(blocks.remainder());
+        self.total = self.total.saturating_add(scores.len() as u32);
     }
 
+    /// Adds every fourth score of a row, from `phase` (0..=3; taken modulo
+    /// 4): `scores[phase]`, `scores[phase + 4]`, … A stream samples its
+    /// statistics so, a quarter of the columns of every fourth row with the
+    /// phase turning from one sampled row to the next, so that every column
+    /// counts alike: counting is a score's dearest step after scoring
+    /// (x86-64: about 0.7 cycle per score, a fifth of the plain pipeline
+    /// when it counted every column), and the quantiles the threshold takes
+    /// do not need sixteen thousand samples. Zero blocks as in
+    /// [`add_row`](Self::add_row); the counts are the same as one
+    /// [`add`](Self::add) per sampled score (tested).
     #[inline]
-    #[cfg_attr(not(any(test, target_arch = "x86_64")), allow(dead_code))]
-    fn add_bytes(&mut self, scores: &[u8]) {
+    pub fn add_quarter(&mut self, scores: &[u8], phase: usize) {
+        let phase = phase % 4;
+        let mut blocks = scores.chunks_exact(16);
+        for c in &mut blocks {
+            if c.iter().all(|&s| s == 0) {
+                self.bins[0] += 4;
+            } else {
+                for j in 0..4 {
+                    self.bins[c[phase + 4 * j] as usize] += 1;
+                }
+            }
+        }
+        let mut n = 4 * (scores.len() / 16) as u32;
+        for &s in blocks.remainder().iter().skip(phase).step_by(4) {
+            self.bins[s as usize] += 1;
+            n += 1;
+        }
+        self.total = self.total.saturating_add(n);
+    }
+
+    #[inline(always)]
+    fn add_scattered(&mut self, scores: &[u8]) {
+        #[cfg(target_arch = "x86_64")]
         for &s in scores {
             self.bins[s as usize] += 1;
         }
-        self.total = self.total.saturating_add(scores.len() as u32);
-    }
-
-    #[inline]
-    #[cfg_attr(all(not(test), target_arch = "x86_64"), allow(dead_code))]
-    fn add_words(&mut self, scores: &[u8]) {
-        let mut words = scores.chunks_exact(8);
-        for c in &mut words {
-            let Ok(b) = <[u8; 8]>::try_from(c) else {
-                continue; // never: chunks of 8
-            };
-            let w = u64::from_le_bytes(b);
-            for i in 0..8 {
-                self.bins[((w >> (8 * i)) & 0xff) as usize] += 1;
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            let mut words = scores.chunks_exact(8);
+            for c in &mut words {
+                let Ok(b) = <[u8; 8]>::try_from(c) else {
+                    continue; // never: chunks of 8
+                };
+                let w = u64::from_le_bytes(b);
+                for i in 0..8 {
+                    self.bins[((w >> (8 * i)) & 0xff) as usize] += 1;
+                }
+            }
+            for &s in words.remainder() {
+                self.bins[s as usize] += 1;
             }
         }
-        for &s in words.remainder() {
-            self.bins[s as usize] += 1;
-        }
-        self.total = self.total.saturating_add(scores.len() as u32);
     }
 
     /// Adds one score.
@@ -183,26 +219,79 @@ mod tests {
     #[test]
     fn add_row_counts_as_one_add_per_score() {
         let mut seed = 7u32;
+        let mut next = || {
+            seed = seed.wrapping_mul(1_103_515_245).wrapping_add(12345);
+            seed
+        };
         for len in [0usize, 1, 7, 8, 9, 15, 16, 17, 640, 643] {
-            let row: std::vec::Vec<u8> = (0..len)
-                .map(|_| {
-                    seed = seed.wrapping_mul(1_103_515_245).wrapping_add(12345);
-                    // Mostly zeros and small values, as ridge scores are.
-                    match seed >> 29 {
+            // Scattered scores: mostly zeros and small values, as ridge
+            // scores are; and runs of equal scores of any length, so that
+            // words of eight equal scores, all-but-one equal and the run
+            // ends in every position of a word all occur.
+            for runs in [false, true] {
+                let mut row = std::vec::Vec::new();
+                while row.len() < len {
+                    let r = next();
+                    let v = match r >> 29 {
                         0..=3 => 0,
-                        4..=6 => (seed >> 20) as u8 % 16,
-                        _ => (seed >> 16) as u8,
-                    }
-                })
-                .collect();
-            let (mut a, mut b, mut c) = (Histogram::new(), Histogram::new(), Histogram::new());
-            a.add_words(&row);
-            c.add_bytes(&row);
-            for &s in &row {
-                b.add(s);
+                        4..=6 => (r >> 20) as u8 % 16,
+                        _ => (r >> 16) as u8,
+                    };
+                    let n = if runs { 1 + (r >> 8) as usize % 20 } else { 1 };
+                    row.extend(core::iter::repeat_n(v, n.min(len - row.len())));
+                }
+                let (mut a, mut b) = (Histogram::new(), Histogram::new());
+                a.add_row(&row);
+                for &s in &row {
+                    b.add(s);
+                }
+                assert_eq!((a.bins, a.total), (b.bins, b.total), "len {len}");
             }
-            assert_eq!((a.bins, a.total), (b.bins, b.total), "len {len}");
-            assert_eq!((c.bins, c.total), (b.bins, b.total), "len {len}");
+        }
+        // The extremes: all zero, all 255, and one odd score per word.
+        for row in [
+            [0u8; 24],
+            [255; 24],
+            core::array::from_fn(|i| (i % 8 == 7) as u8),
+        ] {
+            let (mut a, mut b) = (Histogram::new(), Histogram::new());
+            a.add_row(&row);
+            row.iter().for_each(|&s| b.add(s));
+            assert_eq!((a.bins, a.total), (b.bins, b.total), "{row:?}");
+        }
+    }
+
+    #[test]
+    fn add_quarter_counts_every_fourth_score_from_its_phase() {
+        let mut seed = 11u32;
+        for len in [0usize, 1, 3, 4, 5, 15, 16, 17, 19, 20, 33, 640, 643] {
+            for zeros in [false, true] {
+                // Zeros in runs (whole zero blocks, and blocks with one
+                // score set) or scattered scores.
+                let row: std::vec::Vec<u8> = (0..len)
+                    .map(|i| {
+                        seed = seed.wrapping_mul(1_103_515_245).wrapping_add(12345);
+                        if zeros && (i / 16) % 3 != 2 {
+                            ((i / 16) % 3 == 1 && i % 16 == (seed >> 28) as usize) as u8 * 9
+                        } else {
+                            (seed >> 24) as u8
+                        }
+                    })
+                    .collect();
+                for phase in 0..6 {
+                    let mut a = Histogram::new();
+                    a.add_quarter(&row, phase);
+                    let mut b = Histogram::new();
+                    for &s in row.iter().skip(phase % 4).step_by(4) {
+                        b.add(s);
+                    }
+                    assert_eq!(
+                        (a.bins, a.total),
+                        (b.bins, b.total),
+                        "len {len} phase {phase}"
+                    );
+                }
+            }
         }
     }
 
