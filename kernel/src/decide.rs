@@ -408,12 +408,14 @@ impl<const W: usize> Steering<W> {
         Ok(())
     }
 
-    /// Calibrates on a frame of a clear floor: its usable line points become
-    /// the prior (see [`set_prior`](Self::set_prior)).
+    /// Calibrates on a frame of a clear floor: its usable line points on
+    /// the floor line ([`reject_off_floor`]: not a red thing elsewhere in
+    /// view) become the prior (see [`set_prior`](Self::set_prior)).
     pub fn calibrate(
         &mut self,
         profile: &LineProfile<W>,
         summary: &FrameSummary,
+        config: &Config,
         band: f32,
     ) -> Result<(), PriorError> {
         if summary.flags.overflow() {
@@ -421,6 +423,8 @@ impl<const W: usize> Steering<W> {
         }
         let width = profile.width().min(W as u16);
         self.usable_points(profile, width);
+        let w = width as usize;
+        reject_off_floor(&mut self.rows[..w], &mut self.floor[..w], config.height);
         let rows = self.rows;
         self.set_prior(
             width,
@@ -1007,6 +1011,68 @@ fn from_unit(p0: f64, p1: f64, p2: f64, h: f64) -> FloorLine {
 /// Largest radius (columns) of the prior's smoothing.
 const PRIOR_RADIUS_MAX: usize = 31;
 
+/// Drops the calibration points that are not on the floor line: something
+/// else red in view (a red decal, clothing, a lamp) that was the strongest
+/// in its column. The floor line is smooth across the image (straight for
+/// an ideal camera, a gentle curve through lens distortion or along a
+/// pipe), so a quadratic is fitted robustly: from the median row, refitted
+/// eight times on the points within three robust spreads of the last fit
+/// (1.4826 times the median absolute residual), never less than 1 % of
+/// `height` rows or 2 rows; the points farther than that from the final
+/// fit become NaN. `rows` holds one row per column (NaN: none), `scratch`
+/// at least as many entries. When fewer than three points are left for a
+/// fit, the last fit stands.
+pub fn reject_off_floor(rows: &mut [f32], scratch: &mut [f32], height: u16) {
+    let w = rows.len().min(scratch.len()).min(u16::MAX as usize);
+    let (rows, scratch) = (&mut rows[..w], &mut scratch[..w]);
+    let floor_tol = (0.01 * height as f32).max(2.0);
+    let Some(med) = median_of_finite(rows, scratch, |_| 0.0) else {
+        return;
+    };
+    let mut line = FloorLine::straight(med, 0.0);
+    let mut refits = 0;
+    let tol = loop {
+        let l = line;
+        let Some(mad) = median_of_finite(rows, scratch, |x| l.row(x)) else {
+            return;
+        };
+        let tol = (3.0 * 1.4826 * mad).max(floor_tol);
+        if refits == 8 {
+            break tol;
+        }
+        refits += 1;
+        let kept = |x: u16| {
+            Some(rows[x as usize])
+                .filter(|&r| r.is_finite() && libm::fabsf(r - l.row(x as f32)) <= tol)
+        };
+        match fit_quadratic(w as u16, kept) {
+            Some(next) => line = next,
+            None => break tol,
+        }
+    };
+    for (x, r) in rows.iter_mut().enumerate() {
+        if r.is_finite() && libm::fabsf(*r - line.row(x as f32)) > tol {
+            *r = f32::NAN;
+        }
+    }
+}
+
+/// The median of `|rows[x] − base(x)|` over the finite rows (rows are not
+/// negative: `base` 0 gives the median row), sorted in `scratch`; `None`
+/// when there are none.
+fn median_of_finite(rows: &[f32], scratch: &mut [f32], base: impl Fn(f32) -> f32) -> Option<f32> {
+    let mut n = 0;
+    for (x, &r) in rows.iter().enumerate() {
+        if r.is_finite() {
+            scratch[n] = libm::fabsf(r - base(x as f32));
+            n += 1;
+        }
+    }
+    let v = &mut scratch[..n];
+    v.sort_unstable_by(|a, b| a.total_cmp(b));
+    (n > 0).then(|| v[n / 2])
+}
+
 /// `out[x]` = median of `src[x − r ..= x + r]` (clipped at the ends).
 fn running_median(src: &[f32], out: &mut [f32], r: usize) {
     let mut win = [0.0f32; 2 * PRIOR_RADIUS_MAX + 1];
@@ -1409,5 +1475,81 @@ mod tests {
             Some((36.0 - 6.0 * u * u) as usize)
         }));
         assert_eq!(v.decision, Decision::Forward, "{v:?}");
+    }
+
+    #[test]
+    fn reject_off_floor_drops_red_things_and_keeps_a_curved_floor() {
+        let mut scratch = [0.0f32; 640];
+        // A tilted floor line with a 60-column cluster high in the frame,
+        // and one column without a point.
+        let mut rows: std::vec::Vec<f32> = (0..640).map(|x| 255.0 + x as f32 * 0.04).collect();
+        rows[500..560].fill(20.0);
+        rows[10] = f32::NAN;
+        let before = rows.clone();
+        reject_off_floor(&mut rows, &mut scratch, 480);
+        assert!(rows[500..560].iter().all(|r| r.is_nan()));
+        assert!(rows[10].is_nan());
+        assert_eq!(rows.iter().filter(|r| r.is_finite()).count(), 640 - 61);
+        assert_eq!(rows[300], before[300]);
+        // Decals: a third of the columns, in four clusters at other rows
+        // (as a bright room's red paper makes them), on a floor 24 rows
+        // lower in the middle than at the ends (a pipe).
+        let floor = |x: usize| {
+            let u = x as f32 / 319.5 - 1.0;
+            402.0 - 24.0 * u * u
+        };
+        let mut rows: std::vec::Vec<f32> = (0..640).map(floor).collect();
+        for (span, row) in [
+            (48..90, 300.0),
+            (200..250, 184.0),
+            (336..410, 250.0),
+            (496..530, 401.0 + 40.0),
+        ] {
+            rows[span].fill(row);
+        }
+        reject_off_floor(&mut rows, &mut scratch, 480);
+        for (x, r) in rows.iter().enumerate() {
+            let decal = [48..90, 200..250, 336..410, 496..530]
+                .iter()
+                .any(|s| s.contains(&x));
+            assert_eq!(r.is_nan(), decal, "column {x}: {r}");
+        }
+        // Too few points to fit: nothing dropped, nothing panics.
+        let mut two = [100.0, f32::NAN, 300.0];
+        reject_off_floor(&mut two, &mut scratch, 480);
+        assert_eq!((two[0], two[2]), (100.0, 300.0));
+        let mut none = [f32::NAN; 4];
+        reject_off_floor(&mut none, &mut scratch, 480);
+        reject_off_floor(&mut [], &mut [], 480);
+        // A short scratch only limits the columns looked at.
+        let mut rows = [10.0f32; 8];
+        reject_off_floor(&mut rows, &mut scratch[..4], 480);
+        assert_eq!(rows, [10.0; 8]);
+    }
+
+    /// Calibrating past a red decal brighter than the line: the decal's
+    /// columns do not pull the prior off the floor (before, the running
+    /// median took a band wider than its window as the floor).
+    #[test]
+    fn calibration_ignores_a_red_thing_above_the_line() {
+        let mut f = frame(|_| Some(40));
+        for x in 70..110 {
+            for y in 10..13 {
+                f[y * W + x] = 250;
+            }
+        }
+        let mut c = Config::new(W as u16, H as u16, PixelFormat::Gray8);
+        c.stripe = Span::new(0, H as u16);
+        c.threshold = Threshold::Fixed(100);
+        c.smooth = 1;
+        c.ridge = 0;
+        let mut d: Detector<W, 100, 200, 64> = Detector::new(c).unwrap();
+        let s = d.process_frame(&f, W, false).unwrap();
+        let mut st = Steering::new(SteeringParams::default());
+        st.calibrate(d.profile(), &s, &c, 4.0).unwrap();
+        for x in 0..W as u16 {
+            let r = st.prior_row(x).unwrap();
+            assert!((r - 41.0).abs() < 0.5, "column {x}: prior {r}");
+        }
     }
 }

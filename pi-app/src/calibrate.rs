@@ -308,85 +308,16 @@ fn median(v: &mut [f32]) -> Option<f32> {
     })
 }
 
-/// Least-squares quadratic `row ≈ c0 + c1·u + c2·u²` over `(u, row)`
-/// points, `u` in [−1, 1]; `None` when singular.
-fn fit_quadratic(pts: &[(f64, f64)]) -> Option<[f64; 3]> {
-    let mut m = [[0.0f64; 4]; 3];
-    for &(u, r) in pts {
-        let b = [1.0, u, u * u];
-        for i in 0..3 {
-            for j in 0..3 {
-                m[i][j] += b[i] * b[j];
-            }
-            m[i][3] += b[i] * r;
-        }
-    }
-    // Gauss-Jordan with partial pivoting.
-    for c in 0..3 {
-        let p = (c..3).max_by(|&a, &b| m[a][c].abs().total_cmp(&m[b][c].abs()))?;
-        if m[p][c].abs() < 1e-12 {
-            return None;
-        }
-        m.swap(c, p);
-        let pivot = m[c];
-        for (r, row) in m.iter_mut().enumerate() {
-            if r != c {
-                let f = row[c] / pivot[c];
-                for (v, p) in row.iter_mut().zip(pivot).skip(c) {
-                    *v -= f * p;
-                }
-            }
-        }
-    }
-    Some([m[0][3] / m[0][0], m[1][3] / m[1][1], m[2][3] / m[2][2]])
-}
-
-/// Drops the columns whose floor row is not on the floor line: something
-/// else red (clothing, a lamp) that was the strongest in its column. The
-/// floor line is smooth across the image (straight for an ideal camera,
-/// gently curved by lens distortion), so a quadratic is fitted robustly
-/// (refit on the inliers; residual limit 3 × the robust spread, at least
-/// 1 % of the height) and columns off it are `None`.
+/// Drops the columns whose floor row is not on the floor line (something
+/// else red that was the strongest in its column): the kernel's robust
+/// quadratic, [`laserline_kernel::decide::reject_off_floor`], which the
+/// steering's own calibration uses too.
 fn reject_outliers(rows: Vec<Option<f32>>, height: u32) -> Vec<Option<f32>> {
-    let w = rows.len().max(2) as f64;
-    let u = |x: usize| 2.0 * x as f64 / (w - 1.0) - 1.0;
-    let floor_tol = (0.01 * height as f64).max(2.0);
-    let mut keep: Vec<bool> = rows.iter().map(|r| r.is_some()).collect();
-    // Start from the median row so the first fit is not pulled far off.
-    let mut present: Vec<f32> = rows.iter().flatten().copied().collect();
-    let med = median(&mut present).unwrap_or(0.0) as f64;
-    let mut coef = [med, 0.0, 0.0];
-    for _ in 0..8 {
-        let resid: Vec<f64> = rows
-            .iter()
-            .enumerate()
-            .filter_map(|(x, r)| {
-                r.map(|r| (r as f64 - (coef[0] + coef[1] * u(x) + coef[2] * u(x) * u(x))).abs())
-            })
-            .collect();
-        let mut rs: Vec<f32> = resid.iter().map(|&r| r as f32).collect();
-        let mad = median(&mut rs).unwrap_or(0.0) as f64;
-        let tol = (3.0 * 1.4826 * mad).max(floor_tol);
-        for (x, r) in rows.iter().enumerate() {
-            keep[x] = r.is_some_and(|r| {
-                (r as f64 - (coef[0] + coef[1] * u(x) + coef[2] * u(x) * u(x))).abs() <= tol
-            });
-        }
-        let pts: Vec<(f64, f64)> = rows
-            .iter()
-            .enumerate()
-            .filter(|(x, _)| keep[*x])
-            .filter_map(|(x, r)| r.map(|r| (u(x), r as f64)))
-            .collect();
-        match fit_quadratic(&pts) {
-            Some(c) if pts.len() >= 3 => coef = c,
-            _ => break,
-        }
-    }
-    rows.into_iter()
-        .zip(keep)
-        .map(|(r, k)| r.filter(|_| k))
-        .collect()
+    let mut r: Vec<f32> = rows.iter().map(|r| r.unwrap_or(f32::NAN)).collect();
+    let mut scratch = vec![0.0f32; r.len()];
+    let h = u16::try_from(height).unwrap_or(u16::MAX);
+    laserline_kernel::decide::reject_off_floor(&mut r, &mut scratch, h);
+    r.into_iter().map(|r| r.is_finite().then_some(r)).collect()
 }
 
 /// Finds the stripe and floor rows on clear-floor frames.
@@ -516,21 +447,6 @@ pub fn run(a: CalibrateArgs) -> Result<ExitCode> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn quadratic_fit_is_exact_on_a_parabola() {
-        let pts: Vec<(f64, f64)> = (0..11)
-            .map(|i| {
-                let u = i as f64 / 5.0 - 1.0;
-                (u, 3.0 - 2.0 * u + 0.5 * u * u)
-            })
-            .collect();
-        let c = fit_quadratic(&pts).unwrap();
-        assert!(
-            (c[0] - 3.0).abs() < 1e-9 && (c[1] + 2.0).abs() < 1e-9 && (c[2] - 0.5).abs() < 1e-9
-        );
-        assert_eq!(fit_quadratic(&[(0.0, 1.0), (0.0, 2.0), (0.0, 3.0)]), None);
-    }
 
     #[test]
     fn a_red_thing_off_the_floor_line_is_dropped() {

@@ -144,7 +144,7 @@ impl Product {
             .process_frame(&frame.data, frame.stride(), true)
             .map_err(|e| e.to_string())?;
         self.steering
-            .calibrate(det.profile(), &s, band)
+            .calibrate(det.profile(), &s, det.config(), band)
             .map_err(|e| e.to_string())
     }
 

@@ -9,8 +9,8 @@
 //! false turn ≤ 3 % of clear scenes, direction right in ≥ 95 % of blocked
 //! scenes with a clearly freer side. They are printed with the table, met
 //! or not. What is asserted is a floor under today's measurement (seed 1,
-//! 500 scenes: calibrated false forward 2.0 %, false turn 3.6 %, direction
-//! 94.2 %), so that no change makes it worse unnoticed, and that ours beats
+//! 500 scenes: calibrated false forward 2.3 %, false turn 4.1 %, direction
+//! 94.8 %), so that no change makes it worse unnoticed, and that ours beats
 //! the thesis on the same scenes on every count. The misses that remain
 //! are listed; most are walls as wide as the view that sit where a pitched
 //! floor could, obstacles that move the line by about the tolerance (a box
