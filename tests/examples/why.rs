@@ -1,0 +1,65 @@
+//! Why the calibrated product decides what it does on one simulated scene:
+//! its verdict and gaps, and for each gap the frame's pixels at the truth's
+//! laser row (debugging aid): `cargo run --release -p laserline-tests
+//! --example why -- SEED INDEX`.
+use laserline_tests::pipeline::{product_decision, Product};
+use laserline_tests::sim::{random_scene, shoot};
+
+fn main() {
+    let a: Vec<u64> = std::env::args()
+        .skip(1)
+        .filter_map(|a| a.parse().ok())
+        .collect();
+    let (seed, i) = (
+        a.first().copied().unwrap_or(1),
+        a.get(1).copied().unwrap_or(0),
+    );
+    let scene = random_scene(seed, i, 640, 480);
+    let shot = shoot(&scene);
+    let f = &shot.frame;
+    let mut p = Product::calibrated_for_scene(&scene).expect("calibration");
+    let v = product_decision(f, &mut p);
+    let t = &shot.truth;
+    println!(
+        "scene {seed}/{i} {} lux {:.0}: expected {:?}, got {:?} ({:?}) free {:.2}/{:.2} coverage {:.2}",
+        t.label, t.lux, t.expected, v.decision, v.reason, v.free_left, v.free_right, v.line_coverage
+    );
+    println!(
+        "truth corridor {:?} blocked cols {}",
+        t.corridor, t.blocked_columns
+    );
+    if std::env::var("PRIOR").is_ok() {
+        for x in (0..640u16).step_by(16) {
+            let ct = &t.columns[x as usize];
+            print!(
+                "{x}:{:?}/{:?} ",
+                p.prior_row(x).map(|r| r.round()),
+                ct.floor_row.map(|r| r.round())
+            );
+        }
+        println!();
+    }
+    for g in &v.gaps {
+        println!(
+            "gap {}..{} {:?} row {:?} seen {}",
+            g.left, g.right, g.kind, g.row, g.seen
+        );
+        for x in (g.left..g.right).step_by(((g.right - g.left) / 6).max(1) as usize) {
+            let ct = &t.columns[x as usize];
+            let r = ct.row.or(ct.floor_row).unwrap_or(0.0).round() as usize;
+            let px = |y: usize| {
+                let o = y * f.stride() + x as usize * 3;
+                (f.data[o], f.data[o + 1], f.data[o + 2])
+            };
+            println!(
+                "  x {x}: truth {:?} row {:?} prior {:?}; pixels at row-3 {:?} row {:?} row+3 {:?}",
+                ct.kind,
+                ct.row.map(|r| r.round()),
+                p.prior_row(x).map(|r| r.round()),
+                px(r.saturating_sub(3)),
+                px(r),
+                px(r + 3)
+            );
+        }
+    }
+}
