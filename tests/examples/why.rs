@@ -28,6 +28,20 @@ fn main() {
         "truth corridor {:?} blocked cols {}",
         t.corridor, t.blocked_columns
     );
+    if std::env::var("TRUTH").is_ok() {
+        for x in (t.corridor[0]..t.corridor[1]).step_by(8) {
+            let ct = &t.columns[x as usize];
+            println!(
+                "  x {x}: truth {:?} row {:?} floor {:?} dist {:?}; ours {:?} floor {:?}",
+                ct.kind,
+                ct.row.map(|r| r.round()),
+                ct.floor_row.map(|r| r.round()),
+                ct.distance_mm.map(|d| d.round()),
+                p.prior_row(x).map(|r| r.round()),
+                v.floor.map(|f| f.row(x as f32).round()),
+            );
+        }
+    }
     if std::env::var("PRIOR").is_ok() {
         for x in (0..640u16).step_by(16) {
             let ct = &t.columns[x as usize];
