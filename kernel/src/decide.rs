@@ -1552,4 +1552,44 @@ mod tests {
             assert!((r - 41.0).abs() < 0.5, "column {x}: prior {r}");
         }
     }
+
+    proptest::proptest! {
+        /// Any rows at all (NaN, infinities, huge values, any height): no
+        /// panic, and the only change is points set to NaN; a floor line
+        /// with fewer than a third of the columns off it keeps every point
+        /// within a row of it.
+        #[test]
+        fn reject_off_floor_only_drops_points(
+            rows in proptest::collection::vec(
+                proptest::prop_oneof![
+                    proptest::num::f32::ANY,
+                    0.0f32..480.0,
+                ],
+                0..200,
+            ),
+            height in proptest::prelude::any::<u16>(),
+            a in 0.0f32..480.0,
+            b in -0.2f32..0.2,
+        ) {
+            let mut r = rows.clone();
+            let mut scratch = std::vec![0.0f32; r.len()];
+            reject_off_floor(&mut r, &mut scratch, height);
+            for (x, (&before, &after)) in rows.iter().zip(&r).enumerate() {
+                proptest::prop_assert!(
+                    after.to_bits() == before.to_bits() || after.is_nan(),
+                    "column {x}: {before} became {after}"
+                );
+            }
+            // A line through two thirds of the columns, noise elsewhere.
+            let n = rows.len();
+            let mut line: std::vec::Vec<f32> = (0..n)
+                .map(|x| if x % 3 == 2 { rows[x] } else { a + b * x as f32 })
+                .collect();
+            let mut scratch = std::vec![0.0f32; n];
+            reject_off_floor(&mut line, &mut scratch, 480);
+            for x in (0..n).filter(|x| x % 3 != 2) {
+                proptest::prop_assert!(n < 9 || line[x].is_finite(), "column {x} of the line dropped");
+            }
+        }
+    }
 }
