@@ -1026,14 +1026,14 @@ pub fn reject_off_floor(rows: &mut [f32], scratch: &mut [f32], height: u16) {
     let w = rows.len().min(scratch.len()).min(u16::MAX as usize);
     let (rows, scratch) = (&mut rows[..w], &mut scratch[..w]);
     let floor_tol = (0.01 * height as f32).max(2.0);
-    let Some(med) = median_of_finite(rows, scratch, |_| 0.0) else {
+    let Some(med) = median_of_finite(rows, scratch, None) else {
         return;
     };
     let mut line = FloorLine::straight(med, 0.0);
     let mut refits = 0;
     let tol = loop {
         let l = line;
-        let Some(mad) = median_of_finite(rows, scratch, |x| l.row(x)) else {
+        let Some(mad) = median_of_finite(rows, scratch, Some(l)) else {
             return;
         };
         let tol = (3.0 * 1.4826 * mad).max(floor_tol);
@@ -1057,14 +1057,13 @@ pub fn reject_off_floor(rows: &mut [f32], scratch: &mut [f32], height: u16) {
     }
 }
 
-/// The median of `|rows[x] − base(x)|` over the finite rows (rows are not
-/// negative: `base` 0 gives the median row), sorted in `scratch`; `None`
-/// when there are none.
-fn median_of_finite(rows: &[f32], scratch: &mut [f32], base: impl Fn(f32) -> f32) -> Option<f32> {
+/// The median of the finite rows (`from` `None`), or of their distances
+/// from the line `from`, sorted in `scratch`; `None` when there are none.
+fn median_of_finite(rows: &[f32], scratch: &mut [f32], from: Option<FloorLine>) -> Option<f32> {
     let mut n = 0;
     for (x, &r) in rows.iter().enumerate() {
         if r.is_finite() {
-            scratch[n] = libm::fabsf(r - base(x as f32));
+            scratch[n] = from.map_or(r, |l| libm::fabsf(r - l.row(x as f32)));
             n += 1;
         }
     }
