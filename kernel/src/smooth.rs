@@ -22,9 +22,24 @@
 /// Largest window accepted ([`crate::Config::smooth`]).
 pub const MAX_WINDOW: u8 = 31;
 
+/// `⌈2¹⁸ / n⌉` for every window size `n` (a division per clipped end
+/// pixel was a tenth of the prefix path's time per row).
+const RECIPS: [u32; MAX_WINDOW as usize + 1] = {
+    let mut t = [0u32; MAX_WINDOW as usize + 1];
+    let mut n = 1;
+    while n < t.len() {
+        t[n] = (1u32 << 18).div_ceil(n as u32);
+        n += 1;
+    }
+    t
+};
+
 #[inline]
 fn recip(n: u32) -> u32 {
-    (1u32 << 18).div_ceil(n)
+    match RECIPS.get(n as usize) {
+        Some(&r) if n > 0 => r,
+        _ => (1u32 << 18).div_ceil(n.max(1)),
+    }
 }
 
 #[inline]
@@ -42,13 +57,59 @@ fn mean(sum: u32, n: u32, r: u32) -> u8 {
 /// four, then eight ([`levels`] picks how far), and a window is a few taps
 /// of those (11 = 4 + 4 + 2 + 1: two passes and 4 taps, not 11 taps) —
 /// then a multiply-high mean per pixel; the clipped
-/// ends go pixel by pixel. The sliding window ([`smooth_row_sliding`], a
-/// loop-carried sum: about 30 instructions per pixel) is the reference it
-/// is tested against, and serves short rows.
+/// ends go pixel by pixel. On x86-64 the interior comes instead from SSE2
+/// prefix sums, one pass and one subtraction per pixel whatever the window
+/// (`smooth/x86.rs`: the same output, a quarter less time for the default
+/// pipeline on the real photographs). The sliding window
+/// ([`smooth_row_sliding`], a loop-carried sum: about 30 instructions per
+/// pixel) is the reference both are tested against, and serves short rows.
 pub fn smooth_row(scores: &mut [u8], window: u8) {
+    #[cfg(target_arch = "x86_64")]
+    smooth_row_prefix(scores, window);
+    #[cfg(not(target_arch = "x86_64"))]
     smooth_row_levels(scores, window, levels(window as usize));
 }
 
+#[cfg(target_arch = "x86_64")]
+mod x86;
+
+/// [`smooth_row`] on x86-64: the interior from SSE2 prefix sums (see
+/// `x86`), the clipped ends as on every target.
+#[cfg(target_arch = "x86_64")]
+fn smooth_row_prefix(scores: &mut [u8], window: u8) {
+    if window <= 1 || window > MAX_WINDOW || window.is_multiple_of(2) || scores.len() < 2 {
+        return;
+    }
+    let w = scores.len();
+    let k = window as usize;
+    let half = k / 2;
+    if w < 2 * k {
+        smooth_row_sliding(scores, window);
+        return;
+    }
+    let (left, right) = clipped_ends(scores, half);
+    let full = recip(k as u32);
+    x86::smooth_interior(scores, half, (full >> 16) as u16, full as u16);
+    scores[..half].copy_from_slice(&left[..half]);
+    scores[w - half..].copy_from_slice(&right[..half]);
+}
+
+/// The means of the `half` first and last columns, whose windows the row's
+/// ends clip, from the original scores (`w ≥ 2 · half + 1`).
+fn clipped_ends(scores: &[u8], half: usize) -> ([u8; 16], [u8; 16]) {
+    let w = scores.len();
+    let mut left = [0u8; 16];
+    let mut right = [0u8; 16];
+    for (x, o) in left[..half].iter_mut().enumerate() {
+        *o = clipped_mean(scores, x, half);
+    }
+    for (x, o) in (w - half..w).zip(right[..half].iter_mut()) {
+        *o = clipped_mean(scores, x, half);
+    }
+    (left, right)
+}
+
+#[cfg(not(target_arch = "x86_64"))]
 /// [`smooth_row`] with sums of up to `2^level` scores (`level <= 3`), for
 /// the tests to check every level against the sliding window. Each level
 /// is its own copy of the loop (the level a constant: the passes and the
@@ -58,6 +119,7 @@ fn smooth_row_levels(scores: &mut [u8], window: u8, level: usize) {
     smooth_row_levels_in::<BLOCK>(scores, window, level);
 }
 
+#[cfg(any(test, not(target_arch = "x86_64")))]
 /// [`smooth_row_levels`] in blocks of `BLK` pixels (64 or 128).
 ///
 /// Four copies of the loop are 13 KB of Thumb code where one is 3 KB, and
@@ -88,10 +150,12 @@ pub const BLOCK: usize = 128;
 #[cfg(not(target_arch = "aarch64"))]
 pub const BLOCK: usize = 64;
 /// The largest block the code serves (the tests run both sizes).
+#[cfg(any(test, not(target_arch = "x86_64")))]
 const MAX_BLOCK: usize = 128;
 /// Each level's array for the largest block: the block, the window's
 /// reach (at most 30 more; 32) and room for the shifted read of the next
 /// level (entries past the block's span stay zero).
+#[cfg(any(test, not(target_arch = "x86_64")))]
 const MAX_PAD: usize = MAX_BLOCK + 32 + 8;
 /// Highest level of pair sums (sums of `2^MAX_LEVEL` scores).
 const MAX_LEVEL: usize = 3;
@@ -139,6 +203,7 @@ fn mean16(sum: u16, half: u16, r_hi: u16, r_lo: u16) -> u8 {
     (q >> 2) as u8
 }
 
+#[cfg(any(test, not(target_arch = "x86_64")))]
 /// [`smooth_row`] with sums of up to `2^LEVEL` scores, in blocks of
 /// `BLK` pixels.
 fn smooth_row_at<const LEVEL: usize, const BLK: usize>(scores: &mut [u8], window: u8) {
@@ -162,14 +227,7 @@ fn smooth_row_at<const LEVEL: usize, const BLK: usize>(scores: &mut [u8], window
     let span = BLK + 32;
     let pad = span + 8;
     // The clipped ends, from the original scores; written last.
-    let mut left = [0u8; 16];
-    let mut right = [0u8; 16];
-    for (x, o) in left[..half].iter_mut().enumerate() {
-        *o = clipped_mean(scores, x, half);
-    }
-    for (x, o) in (w - half..w).zip(right[..half].iter_mut()) {
-        *o = clipped_mean(scores, x, half);
-    }
+    let (left, right) = clipped_ends(scores, half);
     let full = recip(k as u32);
     // `full < 2^17`: its high and low 16 bits for `mean16`.
     let (r_hi, r_lo) = ((full >> 16) as u16, full as u16);
@@ -247,6 +305,7 @@ fn smooth_row_at<const LEVEL: usize, const BLK: usize>(scores: &mut [u8], window
     scores[w - half..].copy_from_slice(&right[..half]);
 }
 
+#[cfg(any(test, not(target_arch = "x86_64")))]
 /// The rounded means of the sums `acc` into `out`. (Leaving out the
 /// multiply by `r_hi` where it is zero, every window from 5 up, makes LLVM
 /// merge the shifts again, and the loop three times as long.)
@@ -257,6 +316,7 @@ fn means(out: &mut [u8], acc: &[u16], half: u16, r_hi: u16, r_lo: u16) {
     }
 }
 
+#[cfg(any(test, not(target_arch = "x86_64")))]
 /// `dst[i] = src[i]` widened, zero past `src`'s end.
 #[inline(always)]
 fn widen(dst: &mut [u16], src: &[u8]) {
