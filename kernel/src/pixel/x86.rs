@@ -14,18 +14,17 @@
 
 use super::CLIP_KNEE;
 use safe_arch::{
-    add_i16_m128i as add16, add_i8_m128i as add8, max_i16_m128i as max16, min_i16_m128i as min16,
+    add_i16_m128i as add16, add_i8_m128i as add8, min_i16_m128i as min16,
     mul_i16_keep_low_m128i as mullo16, set_splat_i8_m128i as splat8, shl_imm_u32_m128i,
-    shr_imm_i16_m128i, shr_imm_u32_m128i, unpack_high_i16_m128i, unpack_low_i16_m128i,
+    shr_imm_i16_m128i, shr_imm_u32_m128i,
 };
 use safe_arch::{
-    bitand_m128i as and, bitandnot_m128i as andnot, bitor_m128i as or,
-    cmp_gt_mask_i32_m128i as gt32, load_unaligned_m128i, m128i, max_u8_m128i as max_u8,
-    mul_i16_horizontal_add_m128i as madd16, pack_i16_to_u8_m128i as pack_u8,
-    pack_i32_to_i16_m128i as pack_i16, set_splat_i16_m128i as splat16,
-    set_splat_i32_m128i as splat32, shr_imm_i32_m128i as sra32, shr_imm_u16_m128i as srl16,
-    store_unaligned_m128i, sub_i16_m128i as sub16, sub_saturating_u8_m128i as subs_u8,
-    unpack_high_i64_m128i, unpack_low_i8_m128i,
+    bitand_m128i as and, bitor_m128i as or, load_unaligned_m128i, m128i, max_u8_m128i as max_u8,
+    min_u8_m128i as min_u8, mul_i16_horizontal_add_m128i as madd16,
+    pack_i16_to_u8_m128i as pack_u8, pack_i32_to_i16_m128i as pack_i16,
+    set_splat_i16_m128i as splat16, set_splat_i32_m128i as splat32, shr_imm_i32_m128i as sra32,
+    shr_imm_u16_m128i as srl16, store_unaligned_m128i, sub_i16_m128i as sub16,
+    sub_saturating_u8_m128i as subs_u8, unpack_high_i64_m128i, unpack_low_i8_m128i,
 };
 
 /// The high 16 bits of each 32-bit lane, moved down.
@@ -145,38 +144,31 @@ pub(super) fn yuv422<const UYVY: bool>(src: &[u8], out: &mut [u8], redness: bool
             // [88, 542] and [-454, 359] per (U', V') lane pair.
             let kg = splat32((542 << 16) | 88);
             let kb = splat32((359 << 16) | (-454i32 & 0xffff));
-            let red = |uv: m128i| {
-                let uv = sub16(uv, k);
-                let rg = madd16(uv, kg);
-                let rb = madd16(uv, kb);
-                // min(rg, rb) for i32 lanes (SSE2 has no pminsd).
-                let gt = gt32(rg, rb);
-                let m = or(and(gt, rb), andnot(gt, rg));
-                sra32::<8>(m)
-            };
-            // |min >> 8| < 400 fits i16. One score per pair, clamped to
-            // 0..=255 as `clamp_u8` does, then one per pixel.
-            let zero = splat16(0);
-            let top = splat16(255);
-            let clamp = |x: m128i| min16(max16(x, zero), top);
-            let pairs = clamp(pack_i16(red(chroma[0]), red(chroma[1])));
-            let per_px = [
-                unpack_low_i16_m128i(pairs, pairs),
-                unpack_high_i16_m128i(pairs, pairs),
-            ];
+            // `min(a, b) >> 8 = min(a >> 8, b >> 8)`, and `|a >> 8| < 400`
+            // fits i16: shift both, pack to i16 and take one `pminsw`
+            // (SSE2 has no 32-bit minimum).
+            let (c0, c1) = (sub16(chroma[0], k), sub16(chroma[1], k));
+            let rg = pack_i16(sra32::<8>(madd16(c0, kg)), sra32::<8>(madd16(c1, kg)));
+            let rb = pack_i16(sra32::<8>(madd16(c0, kb)), sra32::<8>(madd16(c1, kb)));
+            // One score per pair, clamped to 0..=255 by the unsigned pack
+            // (as `clamp_u8`), then one per pixel.
+            let pairs = pack_u8(min16(rg, rb), min16(rg, rb));
+            let per_px = lo8(pairs, pairs);
             // The knee: 2 · (R − 192) with R = clamp(Y + V' + (103·V' >> 8))
-            // (`yuv_red16`), V' per pixel from its pair.
+            // (`yuv_red`), V' per pixel from its pair. `clamp(x, 0, 255) −
+            // 192` floored at 0 is `clamp(x − 192, 0, 63)`: the unsigned
+            // pack floors, a byte minimum caps.
             let knee = |lum: m128i, uv: m128i| {
                 let vv = srl32(uv);
                 let v_px = sub16(or(vv, shl32(vv)), k);
-                let r = clamp(add16(add16(lum, v_px), sra16(mullo16(v_px, splat16(103)))));
-                let d = max16(sub16(r, splat16(CLIP_KNEE as i16)), zero);
-                add16(d, d)
+                let r = add16(add16(lum, v_px), sra16(mullo16(v_px, splat16(103))));
+                sub16(r, splat16(CLIP_KNEE as i16))
             };
-            pack_u8(
-                max16(per_px[0], knee(lum[0], chroma[0])),
-                max16(per_px[1], knee(lum[1], chroma[1])),
-            )
+            let d = min_u8(
+                pack_u8(knee(lum[0], chroma[0]), knee(lum[1], chroma[1])),
+                splat8((255 - CLIP_KNEE) as i8),
+            );
+            max_u8(per_px, add8(d, d))
         } else {
             pack_u8(lum[0], lum[1])
         };
