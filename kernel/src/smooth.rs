@@ -74,7 +74,10 @@ pub fn smooth_row(scores: &mut [u8], window: u8) {
 mod x86;
 
 /// [`smooth_row`] on x86-64: the interior from SSE2 prefix sums (see
-/// `x86`), the clipped ends as on every target.
+/// `x86`), the clipped ends as on every target. (The same method in
+/// portable Rust does not pay on aarch64: LLVM makes the in-vector scan
+/// scalar, and the A72 estimate's default pipeline rose from 584k to 754k
+/// instructions a frame.)
 #[cfg(target_arch = "x86_64")]
 fn smooth_row_prefix(scores: &mut [u8], window: u8) {
     if window <= 1 || window > MAX_WINDOW || window.is_multiple_of(2) || scores.len() < 2 {
