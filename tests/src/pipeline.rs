@@ -62,7 +62,12 @@ pub fn thesis_decision(frame: &Frame) -> Decision {
 
 /// How far (fraction of the height) a frame's floor may be from the
 /// calibrated one, in the middle and at the ends: the pitch and roll of a
-/// robot on uneven ground (±0.02 rad is ±10 rows at 480 for the Pi camera).
+/// robot on uneven ground. On the simulated rigs a pitch moves the line
+/// about 1200 rows per radian at 480 (scene 1/171: 0.0174 rad, 21.5 rows),
+/// so this band (19 rows) covers ±0.016 rad of the ±0.02 rad the "tilted"
+/// scenes draw. Wider measured worse: 0.055 gave 47 false forwards (walls
+/// taken for a pitched floor) for 28 false turns over seeds 1–3, against
+/// 32 and 33; widening only toward "farther", by 1.4×, 36 and 33.
 pub const PRIOR_BAND: f32 = 0.04;
 
 /// The product pipeline's state: detector and steering for a robot build.
