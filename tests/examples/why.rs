@@ -61,9 +61,10 @@ fn main() {
         for x in (g.left..g.right).step_by(((g.right - g.left) / 6).max(1) as usize) {
             let ct = &t.columns[x as usize];
             let r = ct.row.or(ct.floor_row).unwrap_or(0.0).round() as usize;
+            // Rows past the frame (a truth row at its edge) print as None.
             let px = |y: usize| {
                 let o = y * f.stride() + x as usize * 3;
-                (f.data[o], f.data[o + 1], f.data[o + 2])
+                f.data.get(o..o + 3).map(|p| (p[0], p[1], p[2]))
             };
             println!(
                 "  x {x}: truth {:?} row {:?} prior {:?}; pixels at row-3 {:?} row {:?} row+3 {:?}",
