@@ -80,21 +80,30 @@ mod x86;
 /// instructions a frame.)
 #[cfg(target_arch = "x86_64")]
 fn smooth_row_prefix(scores: &mut [u8], window: u8) {
-    if window <= 1 || window > MAX_WINDOW || window.is_multiple_of(2) || scores.len() < 2 {
+    let Some(half) = block_half(scores, window) else {
         return;
-    }
-    let w = scores.len();
-    let k = window as usize;
-    let half = k / 2;
-    if w < 2 * k {
-        smooth_row_sliding(scores, window);
-        return;
-    }
+    };
+    let (w, k) = (scores.len(), window as usize);
     let (left, right) = clipped_ends(scores, half);
     let full = recip(k as u32);
     x86::smooth_interior(scores, half, (full >> 16) as u16, full as u16);
     scores[..half].copy_from_slice(&left[..half]);
     scores[w - half..].copy_from_slice(&right[..half]);
+}
+
+/// The window's half-width when `scores` takes a block path (prefix sums
+/// or pair sums); `None` when the row is already done: a window that is
+/// off (1, even or out of range) leaves it alone, and a row shorter than
+/// `2 · window` goes through the sliding window.
+fn block_half(scores: &mut [u8], window: u8) -> Option<usize> {
+    if window <= 1 || window > MAX_WINDOW || window.is_multiple_of(2) || scores.len() < 2 {
+        return None;
+    }
+    if scores.len() < 2 * window as usize {
+        smooth_row_sliding(scores, window);
+        return None;
+    }
+    Some(window as usize / 2)
 }
 
 /// The means of the `half` first and last columns, whose windows the row's
@@ -210,16 +219,10 @@ fn mean16(sum: u16, half: u16, r_hi: u16, r_lo: u16) -> u8 {
 /// [`smooth_row`] with sums of up to `2^LEVEL` scores, in blocks of
 /// `BLK` pixels.
 fn smooth_row_at<const LEVEL: usize, const BLK: usize>(scores: &mut [u8], window: u8) {
-    if window <= 1 || window > MAX_WINDOW || window.is_multiple_of(2) || scores.len() < 2 {
+    let Some(half) = block_half(scores, window) else {
         return;
-    }
-    let w = scores.len();
-    let k = window as usize;
-    let half = k / 2;
-    if w < 2 * k {
-        smooth_row_sliding(scores, window);
-        return;
-    }
+    };
+    let (w, k) = (scores.len(), window as usize);
     let level = const {
         assert!(LEVEL <= MAX_LEVEL);
         LEVEL
