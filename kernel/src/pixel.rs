@@ -125,7 +125,7 @@ impl core::fmt::Display for PixelError {
 impl core::error::Error for PixelError {}
 
 #[cfg(target_arch = "x86_64")]
-mod x86;
+pub(crate) mod x86;
 
 /// Where the redness knee starts (see the module documentation).
 pub const CLIP_KNEE: u8 = 192;

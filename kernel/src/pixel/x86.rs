@@ -45,8 +45,10 @@ fn sra16(x: m128i) -> m128i {
     shr_imm_i16_m128i::<8>(x)
 }
 
+/// The first 16 bytes of `b` (at least 16 long) as one unaligned load;
+/// also the smoothing's (`smooth/x86.rs`).
 #[inline(always)]
-fn load(b: &[u8]) -> m128i {
+pub(crate) fn load(b: &[u8]) -> m128i {
     let mut a = [0u8; 16];
     a.copy_from_slice(&b[..16]);
     load_unaligned_m128i(&a)

@@ -16,8 +16,9 @@
 //! [`super::smooth_row_sliding`] exactly (tests below and in the parent).
 
 use super::mean16;
+use crate::pixel::x86::load;
 use safe_arch::{
-    add_i16_m128i as add16, byte_shl_imm_u128_m128i as bshl, load_unaligned_m128i, m128i,
+    add_i16_m128i as add16, byte_shl_imm_u128_m128i as bshl, m128i,
     mul_i16_keep_low_m128i as mullo16, mul_u16_keep_high_m128i as mulhi16,
     pack_i16_to_u8_m128i as pack_u8, set_i32_m128i_s, set_splat_i16_m128i as splat16,
     shr_all_u16_m128i, shuffle_ai_f32_all_m128i as pshufd, shuffle_ai_i16_h64all_m128i as pshufhw,
@@ -32,18 +33,11 @@ const BLK: usize = 256;
 /// up to 15 more from the last 16 scores added at once.
 const SPAN: usize = BLK + 31 + 15;
 
-#[inline(always)]
-fn load16(b: &[u8]) -> m128i {
-    let mut a = [0u8; 16];
-    a.copy_from_slice(&b[..16]);
-    load_unaligned_m128i(&a)
-}
-
 /// The sums are kept as little-endian bytes (`p[2i], p[2i + 1]` is sum
 /// `i`), so that 8 of them are one unaligned load or store.
 #[inline(always)]
 fn load_sums(p: &[u8], i: usize) -> m128i {
-    load16(&p[2 * i..])
+    load(&p[2 * i..])
 }
 
 #[inline(always)]
@@ -79,7 +73,7 @@ fn prefix8(v: m128i, carry: m128i) -> (m128i, m128i) {
 /// Appends the prefix sums of 16 scores `s[..16]` at `p[at..at + 16]`.
 #[inline(always)]
 fn push16(p: &mut [u8], at: usize, s: &[u8], carry: m128i) -> m128i {
-    let v = load16(s);
+    let v = load(s);
     let z = zeroed_m128i();
     let (lo, c) = prefix8(unpack_low_i8_m128i(v, z), carry);
     let (hi, c) = prefix8(unpack_high_i8_m128i(v, z), c);
