@@ -1,11 +1,14 @@
 //! SSE2 box sums for x86-64: a running (prefix) sum in 16-bit lanes.
 //!
 //! Why: the portable path builds each window from pair sums and taps (11
-//! columns: two passes and four taps over widened scores), which callgrind
-//! counted at about 7 instructions per pixel on x86-64, half of the
-//! default pipeline on the real photographs. A prefix sum needs one pass
-//! and one subtraction whatever the window: `Σ s[x - h ..= x + h] =
-//! P[x + h + 1] − P[x − h]` with `P[i] = Σ s[..i]`. Its sums wrap in 16
+//! columns: two passes and four taps over widened scores), about 7
+//! instructions per pixel on x86-64 and half of the default pipeline on
+//! the real photographs; each level is written to a small stack array
+//! that the next one reads back at once, unaligned. A prefix sum needs one
+//! pass and one subtraction whatever the window: `Σ s[x - h ..= x + h] =
+//! P[x + h + 1] − P[x − h]` with `P[i] = Σ s[..i]`. It runs about as many
+//! instructions (callgrind) but a quarter less time (`laserline bench` on
+//! the real photographs, defaults: 102 → 74 µs a frame). Its sums wrap in 16
 //! bits, but a window's true sum is at most 31 · 255 < 2¹⁶, so the wrapping
 //! difference is exact. Within a vector the prefix takes three shifted adds
 //! (log-step over 8 lanes) and the running total is carried from lane 7.
@@ -20,8 +23,8 @@ use crate::pixel::x86::load;
 use safe_arch::{
     add_i16_m128i as add16, byte_shl_imm_u128_m128i as bshl, m128i,
     mul_i16_keep_low_m128i as mullo16, mul_u16_keep_high_m128i as mulhi16,
-    pack_i16_to_u8_m128i as pack_u8, set_i32_m128i_s, set_splat_i16_m128i as splat16,
-    shr_all_u16_m128i, shuffle_ai_f32_all_m128i as pshufd, shuffle_ai_i16_h64all_m128i as pshufhw,
+    pack_i16_to_u8_m128i as pack_u8, set_splat_i16_m128i as splat16, shr_imm_u16_m128i as srl16,
+    shuffle_ai_f32_all_m128i as pshufd, shuffle_ai_i16_h64all_m128i as pshufhw,
     store_unaligned_m128i, sub_i16_m128i as sub16, unpack_high_i8_m128i, unpack_low_i8_m128i,
     zeroed_m128i,
 };
@@ -83,16 +86,10 @@ fn push16(p: &mut [u8], at: usize, s: &[u8], carry: m128i) -> m128i {
 }
 
 /// The rounded mean of 8 window sums, as [`mean16`] lane by lane.
-///
-/// The final `>> 2` is a shift by a count in a register (`psrlw xmm,
-/// xmm`): with an immediate shift LLVM sees through the multiply-high,
-/// rebuilds the whole mean in 32-bit lanes and gives up `pmulhuw` for
-/// four `pmuludq` and their shuffles (callgrind: the prefix path then cost
-/// more than the pair sums it replaces).
 #[inline(always)]
-fn means8(sum: m128i, half: m128i, r_hi: m128i, r_lo: m128i, two: m128i) -> m128i {
+fn means8(sum: m128i, half: m128i, r_hi: m128i, r_lo: m128i) -> m128i {
     let a = add16(sum, half);
-    shr_all_u16_m128i(add16(mullo16(a, r_hi), mulhi16(a, r_lo)), two)
+    srl16::<2>(add16(mullo16(a, r_hi), mulhi16(a, r_lo)))
 }
 
 /// Smooths the interior `scores[half..w - half]` of a row with the box of
@@ -107,11 +104,14 @@ pub(super) fn smooth_interior(scores: &mut [u8], half: usize, r_hi: u16, r_lo: u
     // `base = x0 - half`: output x of the block needs `p[x - x0 + k] -
     // p[x - x0]`, so the block needs `p[..BLK + k]`.
     let mut p = [0u8; 2 * SPAN];
-    let (vh, vhi, vlo, two) = (
+    // `black_box`: knowing where the reciprocal comes from, LLVM rebuilds
+    // the multiply-high in 32-bit lanes (four `pmuludq` and their
+    // shuffles instead of one `pmulhuw`; callgrind: the prefix path then
+    // cost more than the pair sums it replaces).
+    let (vh, vhi, vlo) = (
         splat16(half as i16),
         splat16(r_hi as i16),
         core::hint::black_box(splat16(r_lo as i16)),
-        set_i32_m128i_s(2),
     );
     let mut x0 = half;
     // The block's prefix sums known so far: `p[..have]`, from scores
@@ -141,7 +141,7 @@ pub(super) fn smooth_interior(scores: &mut [u8], half: usize, r_hi: u16, r_lo: u
         while i + 16 <= len {
             let lo = sub16(load_sums(&p, i + k), load_sums(&p, i));
             let hi = sub16(load_sums(&p, i + 8 + k), load_sums(&p, i + 8));
-            let (lo, hi) = (means8(lo, vh, vhi, vlo, two), means8(hi, vh, vhi, vlo, two));
+            let (lo, hi) = (means8(lo, vh, vhi, vlo), means8(hi, vh, vhi, vlo));
             store_unaligned_m128i(&mut out, pack_u8(lo, hi));
             scores[x0 + i..x0 + i + 16].copy_from_slice(&out);
             i += 16;
