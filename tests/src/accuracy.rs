@@ -6,7 +6,13 @@
 //! * **false turn**: anything but `forward` when the corridor is clear,
 //!   over clear scenes;
 //! * **direction**: the right turn, over blocked scenes where one side is
-//!   clearly freer.
+//!   clearly freer;
+//! * **stop**: `stop`, over blocked scenes where neither side is clearly
+//!   freer. Without it a rule that turned whenever blocked would gain
+//!   direction for free: with the side margin at 0.1 instead of 0.2, the
+//!   calibrated product turned the right way in 594 of 623 such scenes
+//!   over seeds 1–3 (573 with 0.2) but stopped in only 243 of 494 where it
+//!   should have (412).
 
 use crate::pipeline::{product_decision, thesis_decision, Product};
 use crate::sim::{random_scene, shoot, Light};
@@ -98,6 +104,10 @@ pub struct Tally {
     pub direction_scenes: u32,
     /// …of which the pipeline turned the right way.
     pub direction_right: u32,
+    /// Blocked scenes with neither side clearly freer: stop expected.
+    pub stop_scenes: u32,
+    /// …of which the pipeline stopped.
+    pub stop_right: u32,
 }
 
 impl Tally {
@@ -109,6 +119,9 @@ impl Tally {
             if o.clearly_freer {
                 self.direction_scenes += 1;
                 self.direction_right += (said == o.expected) as u32;
+            } else {
+                self.stop_scenes += 1;
+                self.stop_right += (said == Decision::Stop) as u32;
             }
         } else {
             self.free += 1;
@@ -133,6 +146,18 @@ impl Tally {
             1.0
         } else {
             ratio(self.direction_right, self.direction_scenes)
+        }
+    }
+}
+
+impl Tally {
+    /// Stops over blocked scenes with neither side clearly freer (1 when
+    /// there are none).
+    pub fn stop_accuracy(&self) -> f64 {
+        if self.stop_scenes == 0 {
+            1.0
+        } else {
+            ratio(self.stop_right, self.stop_scenes)
         }
     }
 }
@@ -253,14 +278,14 @@ pub fn format_table(rows: &[Row]) -> String {
     let mut s = String::new();
     s.push_str(&format!("{:<15} {:>6}", "", ""));
     for (name, _) in &groups {
-        s.push_str(&format!(" | {name:^44}"));
+        s.push_str(&format!(" | {name:^59}"));
     }
     s.push('\n');
     s.push_str(&format!("{:<15} {:>6}", "scenes", "n"));
     for _ in &groups {
         s.push_str(&format!(
-            " | {:^14} {:^14} {:^14}",
-            "false fwd", "false turn", "direction"
+            " | {:^14} {:^14} {:^14} {:^14}",
+            "false fwd", "false turn", "direction", "stop"
         ));
     }
     s.push('\n');
@@ -269,7 +294,7 @@ pub fn format_table(rows: &[Row]) -> String {
         for (_, get) in &groups {
             let t = get(r);
             s.push_str(&format!(
-                " | {} {} {}",
+                " | {} {} {} {}",
                 cell(t.false_forward, t.blocked, t.false_forward_rate()),
                 cell(t.false_turn, t.free, t.false_turn_rate()),
                 cell(
@@ -277,6 +302,7 @@ pub fn format_table(rows: &[Row]) -> String {
                     t.direction_scenes,
                     t.direction_accuracy()
                 ),
+                cell(t.stop_right, t.stop_scenes, t.stop_accuracy()),
             ));
         }
         s.push('\n');

@@ -10,8 +10,11 @@
 //! scenes with a clearly freer side. They are printed with the table, met
 //! or not. What is asserted is a floor under today's measurement (seed 1,
 //! 500 scenes: calibrated false forward 2.3 %, false turn 4.1 %, direction
-//! 94.8 %), so that no change makes it worse unnoticed, and that ours beats
-//! the thesis on the same scenes on every count. The misses that remain
+//! 94.8 %, and stop where neither side is clearly freer 84.3 %: the issue
+//! sets no target for it, but without it direction could be bought by
+//! turning whenever blocked), so that no change makes it worse unnoticed,
+//! and that ours beats the thesis on the same scenes on the issue's three
+//! counts (the thesis never stops). The misses that remain
 //! are listed; most are walls as wide as the view that sit where a pitched
 //! floor could, obstacles that move the line by about the tolerance (a box
 //! face a row or two off the floor line), and, in a bright room, decals
@@ -33,10 +36,11 @@ const SCENES: u64 = 500;
 const MAX_FALSE_FORWARD: f64 = 0.03;
 const MAX_FALSE_TURN: f64 = 0.045;
 const MIN_DIRECTION: f64 = 0.92;
+const MIN_STOP: f64 = 0.80;
 
 fn line(name: &str, t: &Tally) -> String {
     format!(
-        "{name}: false forward {}/{} = {:.1}%, false turn {}/{} = {:.1}%, direction {}/{} = {:.1}%",
+        "{name}: false forward {}/{} = {:.1}%, false turn {}/{} = {:.1}%, direction {}/{} = {:.1}%, stop {}/{} = {:.1}%",
         t.false_forward,
         t.blocked,
         100.0 * t.false_forward_rate(),
@@ -45,7 +49,10 @@ fn line(name: &str, t: &Tally) -> String {
         100.0 * t.false_turn_rate(),
         t.direction_right,
         t.direction_scenes,
-        100.0 * t.direction_accuracy()
+        100.0 * t.direction_accuracy(),
+        t.stop_right,
+        t.stop_scenes,
+        100.0 * t.stop_accuracy()
     )
 }
 
@@ -80,11 +87,12 @@ fn simulated_scenes_accuracy() {
     let c = &total.ours_calibrated;
     for t in [&total.thesis, &total.ours_yuyv, c] {
         assert_eq!(
-            (t.blocked, t.free, t.direction_scenes),
+            (t.blocked, t.free, t.direction_scenes, t.stop_scenes),
             (
                 total.ours.blocked,
                 total.ours.free,
-                total.ours.direction_scenes
+                total.ours.direction_scenes,
+                total.ours.stop_scenes
             )
         );
     }
@@ -123,6 +131,12 @@ fn simulated_scenes_accuracy() {
             100.0 * MIN_DIRECTION
         ));
     }
+    if c.stop_accuracy() < MIN_STOP {
+        failures.push(format!(
+            "calibrated stop (where neither side is clearly freer) below {:.0}%",
+            100.0 * MIN_STOP
+        ));
+    }
     // Better than the thesis on every count, calibrated or not.
     let th = &total.thesis;
     for (name, t) in [("calibrated", c), ("each frame alone", &total.ours)] {
@@ -150,7 +164,8 @@ fn simulated_scenes_accuracy() {
             let d = o.ours_calibrated?;
             let bad = (o.blocked && d == Decision::Forward)
                 || (!o.blocked && d != Decision::Forward)
-                || (o.blocked && o.clearly_freer && d != o.expected);
+                || (o.blocked && o.clearly_freer && d != o.expected)
+                || (o.blocked && !o.clearly_freer && d != Decision::Stop);
             bad.then(|| {
                 format!(
                     "  scene {} ({}): expected {}, calibrated {} — {}",

@@ -79,14 +79,16 @@ fn parse() -> Result<Args, String> {
 
 fn summary(what: &str, r: &Row, t: &laserline_tests::accuracy::Tally) -> String {
     format!(
-        "{what} ({} scenes): false forward {}/{}, false turn {}/{}, direction {}/{}",
+        "{what} ({} scenes): false forward {}/{}, false turn {}/{}, direction {}/{}, stop {}/{}",
         r.scenes,
         t.false_forward,
         t.blocked,
         t.false_turn,
         t.free,
         t.direction_right,
-        t.direction_scenes
+        t.direction_scenes,
+        t.stop_right,
+        t.stop_scenes
     )
 }
 
