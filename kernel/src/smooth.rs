@@ -22,8 +22,9 @@
 /// Largest window accepted ([`crate::Config::smooth`]).
 pub const MAX_WINDOW: u8 = 31;
 
-/// `⌈2¹⁸ / n⌉` for every window size `n` (a division per clipped end
-/// pixel was a tenth of the prefix path's time per row).
+/// `⌈2¹⁸ / n⌉` for every window size `n`: a table, not a division per
+/// clipped end pixel (ten a row with the default window at 640, each tens
+/// of cycles, and no divide instruction at all on Cortex-M0).
 const RECIPS: [u32; MAX_WINDOW as usize + 1] = {
     let mut t = [0u32; MAX_WINDOW as usize + 1];
     let mut n = 1;
