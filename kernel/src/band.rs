@@ -182,10 +182,39 @@ impl<const W: usize, const H: usize> BandFinder<W, H> {
     }
 }
 
+/// The stripe around a calibrated floor line, as `laserline calibrate
+/// stripe` prints it: the 2nd..98th percentile of `sorted` (the floor's
+/// row in each column where it was seen, ascending), widened by `margin`
+/// (fraction of `height`) on both sides, at least one row. `None` when
+/// `sorted` is empty.
+pub fn stripe_around(sorted: &[f32], height: u16, margin: f64) -> Option<Span> {
+    let last = sorted.len().checked_sub(1)?;
+    let q = |f: f64| sorted[(libm::round(last as f64 * f) as usize).min(last)] as f64;
+    let (h, m) = (height as f64, margin * height as f64);
+    let top = libm::floor(q(0.02) - m).max(0.0) as u16;
+    let bottom = libm::ceil(q(0.98) + 1.0 + m).min(h) as u16;
+    Some(Span::new(top, bottom.max(top + 1).min(height)))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     extern crate std;
+
+    #[test]
+    fn stripe_around_takes_the_percentiles_and_the_margin() {
+        // 101 rows 200..=300: the 2nd and 98th percentiles are 202 and 298;
+        // 5 % of 480 is 24 rows either side.
+        let rows: std::vec::Vec<f32> = (200..=300).map(|r| r as f32).collect();
+        let s = stripe_around(&rows, 480, 0.05).unwrap();
+        assert_eq!((s.start, s.end), (178, 323));
+        // Clipped to the frame, at least one row, none without rows.
+        let s = stripe_around(&[5.0, 470.0], 480, 0.5).unwrap();
+        assert_eq!((s.start, s.end), (0, 480));
+        let s = stripe_around(&[479.5], 480, 0.0).unwrap();
+        assert_eq!((s.start, s.end), (479, 480));
+        assert_eq!(stripe_around(&[], 480, 0.05), None);
+    }
 
     #[test]
     fn finds_a_thin_line_and_ignores_a_red_box() {

@@ -8,7 +8,7 @@
 use crate::frames;
 use crate::options::{parse_channel, parse_fractions, parse_threshold};
 use crate::pipeline::AppDetector;
-use anyhow::{bail, Context, Result};
+use anyhow::{anyhow, bail, Context, Result};
 use clap::{Args, Subcommand, ValueEnum};
 use laserline_kernel::range::{self, LaserSide, RangeFit, RangeSample};
 use laserline_kernel::{Config, Span};
@@ -414,12 +414,12 @@ pub fn stripe(a: &StripeArgs) -> Result<StripeJson> {
     let floor_row = median(&mut present.clone()).unwrap_or(0.0);
     present.sort_by(f32::total_cmp);
     // The band of the line, robust to a few stray columns: 2nd to 98th
-    // percentile of the floor rows.
-    let q = |f: f64| present[((present.len() - 1) as f64 * f).round() as usize];
-    let margin = a.margin * height as f64;
-    let top = ((q(0.02) as f64 - margin).floor().max(0.0)) as u32;
-    let bottom = ((q(0.98) as f64 + 1.0 + margin).ceil().min(height as f64)) as u32;
-    let bottom = bottom.max(top + 1).min(height);
+    // percentile of the floor rows, widened by the margin.
+    let h16 =
+        u16::try_from(height).map_err(|_| anyhow!("{height} rows: more than the kernel takes"))?;
+    let band = laserline_kernel::band::stripe_around(&present, h16, a.margin)
+        .ok_or_else(|| anyhow!("no consistent laser line across the columns of {n} frame(s)"))?;
+    let (top, bottom) = (band.start as u32, band.end as u32);
     let frac = |r: u32| r as f64 / height as f64;
     Ok(StripeJson {
         frames: n,

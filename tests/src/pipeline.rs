@@ -128,15 +128,13 @@ impl Product {
         // the stripe.
         p.stripe = Some((0.0, 1.0));
         p.calibrate(&frame, PRIOR_BAND * scene.height as f32).ok()?;
-        let h = scene.height as f32;
         let mut rows: Vec<f32> = (0..scene.width as u16)
             .filter_map(|x| p.prior_row(x))
             .collect();
         rows.sort_by(f32::total_cmp);
-        let q = |f: f32| rows[((rows.len() - 1) as f32 * f).round() as usize];
-        let top = ((q(0.02) - 0.05 * h).floor().max(0.0)) / h;
-        let bottom = ((q(0.98) + 1.0 + 0.05 * h).ceil().min(h)) / h;
-        p.stripe = Some((top, bottom));
+        let band = laserline_kernel::band::stripe_around(&rows, scene.height as u16, 0.05)?;
+        let h = scene.height as f32;
+        p.stripe = Some((band.start as f32 / h, band.end as f32 / h));
         Some(p)
     }
 
