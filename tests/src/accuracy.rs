@@ -148,9 +148,7 @@ impl Tally {
             ratio(self.direction_right, self.direction_scenes)
         }
     }
-}
 
-impl Tally {
     /// Stops over blocked scenes with neither side clearly freer (1 when
     /// there are none).
     pub fn stop_accuracy(&self) -> f64 {
