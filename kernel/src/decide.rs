@@ -7,6 +7,7 @@ use crate::config::Config;
 use crate::detector::FrameSummary;
 use crate::label::Blob;
 use crate::line::LineProfile;
+use crate::range::FloorGeometry;
 
 /// Where to go.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
@@ -329,7 +330,7 @@ pub struct Steering<const W: usize> {
     /// Calibrated floor row per column (see [`Steering::set_prior`]).
     prior: [f32; W],
     /// Columns and band of the prior; `None`: no prior.
-    prior_of: Option<(u16, f32)>,
+    prior_of: Option<(u16, PriorBand)>,
     /// This frame's floor row per column.
     floor: [f32; W],
     held: Option<Decision>,
@@ -366,8 +367,8 @@ impl<const W: usize> Steering<W> {
     /// Sets the calibrated floor: the row the line takes on a clear floor,
     /// per column, for frames `width` columns wide (`rows(x)`, `None` where
     /// it was not seen: filled in linearly from the nearest known columns),
-    /// and how far (rows) a frame's floor may be from it at either end of
-    /// the line (the robot's pitch and roll on uneven ground). From then on
+    /// and how far (rows) a frame's floor may be from it: `band`, the
+    /// robot's pitch and roll on uneven ground. From then on
     /// the floor of every frame is this shape moved by a small straight
     /// correction, which can be told from an obstacle across most of the
     /// view — a single frame cannot.
@@ -375,13 +376,14 @@ impl<const W: usize> Steering<W> {
         &mut self,
         width: u16,
         rows: impl Fn(u16) -> Option<f32>,
-        band: f32,
+        band: PriorBand,
     ) -> Result<(), PriorError> {
         let w = width as usize;
         if w == 0 || w > W {
             return Err(PriorError::Width);
         }
-        if !(band.is_finite() && band > 0.0) {
+        let positive = |r: f32| r.is_finite() && r > 0.0;
+        if !(positive(band.middle) && positive(band.ends)) {
             return Err(PriorError::Band);
         }
         let mut known = 0usize;
@@ -416,7 +418,7 @@ impl<const W: usize> Steering<W> {
         profile: &LineProfile<W>,
         summary: &FrameSummary,
         config: &Config,
-        band: f32,
+        band: PriorBand,
     ) -> Result<(), PriorError> {
         if summary.flags.overflow() {
             return Err(PriorError::TooFewColumns { known: 0 });
@@ -731,7 +733,7 @@ fn fit_floor(
     max_sag: f32,
     n_usable: usize,
     usable: &dyn Fn(u16) -> Option<f32>,
-    prior: Option<(&[f32], f32)>,
+    prior: Option<(&[f32], PriorBand)>,
 ) -> Option<FloorLine> {
     // Rows relative to the prior (as they are without one); candidates and
     // fits are of these, so without a prior the correction is the line.
@@ -749,15 +751,16 @@ fn fit_floor(
             .filter(|&x| rel(x).is_some_and(|r| libm::fabsf(r - line.row(x as f32)) <= tol))
             .count()
     };
-    // With a prior, a correction moves the floor by at most the band in the
-    // middle (pitch) and turns it by at most the band at either end (roll).
+    // With a prior, a correction moves the middle of the floor by at most
+    // the band's `middle` (pitch) and either end by at most its `ends`
+    // relative to the middle (roll).
     let band_ok = |corr: &FloorLine| -> bool {
         prior.is_none_or(|(_, band)| {
             let w = width as f32 - 1.0;
             let m = corr.row(w / 2.0);
-            libm::fabsf(m) <= band
-                && libm::fabsf(corr.row(0.0) - m) <= band
-                && libm::fabsf(corr.row(w) - m) <= band
+            libm::fabsf(m) <= band.middle
+                && libm::fabsf(corr.row(0.0) - m) <= band.ends
+                && libm::fabsf(corr.row(w) - m) <= band.ends
         })
     };
     let mut cands: heapless::Vec<(usize, FloorLine), { CANDIDATES as usize * 3 + 1 }> =
@@ -1122,6 +1125,92 @@ fn fill_gaps(rows: &mut [f32]) {
     rows[last + 1..].fill(v);
 }
 
+/// How far (rows) a frame's floor may be from the calibrated one: the
+/// robot's pitch and roll on uneven ground (see [`Steering::set_prior`]).
+///
+/// The two differ because the geometry does. A pitch moves the whole line
+/// along the laser sheet, nearer or farther: exactly what a wall across the
+/// view does, so the middle's band is also the nearest a wall can stand
+/// and still be taken for floor, and should be no wider than the robot
+/// really pitches. A roll turns the line about the middle, which no
+/// frontal surface does. Both scale with how far the line moves per radian
+/// of tilt, which depends on the build (camera and laser heights, where the
+/// laser meets the floor): [`PriorBand::from_tilt`] turns tilt limits in
+/// radians into rows for one build.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct PriorBand {
+    /// Largest shift of the line's middle column (pitch), rows.
+    pub middle: f32,
+    /// Largest shift of either end relative to the middle (roll), rows.
+    pub ends: f32,
+}
+
+impl PriorBand {
+    /// The same band in the middle and at the ends.
+    pub const fn uniform(rows: f32) -> PriorBand {
+        PriorBand {
+            middle: rows,
+            ends: rows,
+        }
+    }
+
+    /// The band for tilts up to `pitch` and `roll` (radians) of a build
+    /// whose floor line moves `rows_per_radian` rows when the robot pitches
+    /// by one radian ([`FloorGeometry::pitch_rows_per_radian`]),
+    /// at least `min_rows` either way (the calibration's own error).
+    ///
+    /// A roll by `r` lowers the floor on one side and raises it on the
+    /// other: at an image column `u = tan(angle from the optical axis)` the
+    /// laser meets the floor as if the robot had pitched by `u · r`, so the
+    /// ends (`end_tan`: `u` of the first and last column, half the width
+    /// over the focal length) move `end_tan · r · rows_per_radian` from the
+    /// middle. Non-finite inputs give a band that [`Steering::set_prior`]
+    /// refuses.
+    pub fn from_tilt(
+        rows_per_radian: f32,
+        pitch: f32,
+        roll: f32,
+        end_tan: f32,
+        min_rows: f32,
+    ) -> PriorBand {
+        // `f32::max` would turn a NaN into `min_rows`: keep it a NaN.
+        let at_least = |rows: f32| {
+            if rows.is_finite() {
+                rows.max(min_rows)
+            } else {
+                f32::NAN
+            }
+        };
+        let k = libm::fabsf(rows_per_radian);
+        PriorBand {
+            middle: at_least(k * libm::fabsf(pitch)),
+            ends: at_least(k * libm::fabsf(roll) * libm::fabsf(end_tan)),
+        }
+    }
+
+    /// The smallest band, as a fraction of the frame height, that
+    /// [`for_geometry`](Self::for_geometry) gives: the calibration's own
+    /// error (about the floor tolerance) must fit inside it.
+    pub const MIN_FRACTION: f32 = 0.01;
+
+    /// [`from_tilt`](Self::from_tilt) for frames `width` × `height` of the
+    /// build `geometry` (its sensitivity to pitch, and the ends at half the
+    /// width over its focal length: square pixels), at least
+    /// [`MIN_FRACTION`](Self::MIN_FRACTION) of the height.
+    pub fn for_geometry(
+        geometry: &FloorGeometry,
+        width: u16,
+        height: u16,
+        pitch: f32,
+        roll: f32,
+    ) -> PriorBand {
+        let k = geometry.pitch_rows_per_radian().unwrap_or(f32::NAN);
+        let end_tan = width as f32 / 2.0 / geometry.focal_px;
+        PriorBand::from_tilt(k, pitch, roll, end_tan, Self::MIN_FRACTION * height as f32)
+    }
+}
+
 /// Why a calibrated floor was refused.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
@@ -1142,7 +1231,9 @@ impl core::fmt::Display for PriorError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
             PriorError::Width => f.write_str("floor: width is zero or too large"),
-            PriorError::Band => f.write_str("floor: band must be a positive number of rows"),
+            PriorError::Band => {
+                f.write_str("floor: band must be a positive number of rows, middle and ends")
+            }
             PriorError::TooFewColumns { known } => write!(
                 f,
                 "floor: only {known} columns have a floor row (20 % of the width needed)"
@@ -1390,7 +1481,8 @@ mod tests {
     /// A steering calibrated on a level floor whose line is at `row`.
     fn calibrated(row: f32, band: f32) -> Steering<W> {
         let mut st = Steering::new(SteeringParams::default());
-        st.set_prior(W as u16, |_| Some(row), band).unwrap();
+        st.set_prior(W as u16, |_| Some(row), PriorBand::uniform(band))
+            .unwrap();
         st
     }
 
@@ -1452,6 +1544,75 @@ mod tests {
         let v = raw_verdict(&f, &mut calibrated(31.0, 4.5));
         assert!(v.corridor_blocked, "{v:?}");
         assert_eq!(v.gaps.first().map(|g| g.kind), Some(GapKind::Hole), "{v:?}");
+    }
+
+    /// Calibrated flat at row 30 with `band`.
+    fn calibrated_with(band: PriorBand) -> Steering<W> {
+        let mut st = Steering::new(SteeringParams::default());
+        st.set_prior(W as u16, |_| Some(30.0), band).unwrap();
+        st
+    }
+
+    #[test]
+    fn a_roll_is_held_to_the_ends_band_and_a_shift_to_the_middle_one() {
+        // The robot rolled: the line turns about the middle, 8 rows up at
+        // the left end and 8 down at the right.
+        let rolled = frame(|x| Some((30.0 + 8.0 * (x as f32 - 100.0) / 100.0).round() as usize));
+        let narrow = PriorBand::uniform(3.0);
+        let wide_ends = PriorBand {
+            middle: 3.0,
+            ends: 10.0,
+        };
+        let v = raw_verdict(&rolled, &mut calibrated_with(wide_ends));
+        assert_eq!(v.decision, Decision::Forward, "{v:?}");
+        let v = raw_verdict(&rolled, &mut calibrated_with(narrow));
+        assert!(v.corridor_blocked, "{v:?}");
+        // A wall across the view: the line 6 rows nearer everywhere. Only
+        // the middle's band can take it for a pitch, however wide the ends.
+        let wall = frame(|_| Some(24));
+        let wide_ends = PriorBand {
+            middle: 3.0,
+            ends: 20.0,
+        };
+        let v = raw_verdict(&wall, &mut calibrated_with(wide_ends));
+        assert_eq!(v.decision, Decision::Stop, "{v:?}");
+        assert_eq!(
+            v.gaps.first().map(|g| g.kind),
+            Some(GapKind::Obstacle),
+            "{v:?}"
+        );
+        // A band wide enough in the middle cannot tell it from a pitch.
+        let v = raw_verdict(&wall, &mut calibrated_with(PriorBand::uniform(8.0)));
+        assert_eq!(v.decision, Decision::Forward, "{v:?}");
+    }
+
+    #[test]
+    fn a_band_from_tilt_limits() {
+        // 1000 rows per radian, 0.02 rad of pitch, 0.03 of roll, the ends
+        // at tan = 0.6: 20 rows in the middle, 18 at the ends.
+        let b = PriorBand::from_tilt(-1000.0, 0.02, 0.03, 0.6, 4.0);
+        assert!(
+            (b.middle - 20.0).abs() < 1e-3 && (b.ends - 18.0).abs() < 1e-3,
+            "{b:?}"
+        );
+        // A build whose line hardly moves: never below the floor.
+        let b = PriorBand::from_tilt(100.0, 0.02, 0.03, 0.6, 4.0);
+        assert_eq!(b, PriorBand::uniform(4.0));
+        // No sensitivity known: a band the prior refuses, not the floor.
+        let b = PriorBand::from_tilt(f32::NAN, 0.02, 0.03, 0.6, 4.0);
+        let mut st: Steering<W> = Steering::new(SteeringParams::default());
+        assert_eq!(
+            st.set_prior(W as u16, |_| Some(30.0), b),
+            Err(PriorError::Band)
+        );
+        let half = PriorBand {
+            middle: 5.0,
+            ends: 0.0,
+        };
+        assert_eq!(
+            st.set_prior(W as u16, |_| Some(30.0), half),
+            Err(PriorError::Band)
+        );
     }
 
     #[test]
@@ -1545,7 +1706,8 @@ mod tests {
         let mut d: Detector<W, 100, 200, 64> = Detector::new(c).unwrap();
         let s = d.process_frame(&f, W, false).unwrap();
         let mut st = Steering::new(SteeringParams::default());
-        st.calibrate(d.profile(), &s, &c, 4.0).unwrap();
+        st.calibrate(d.profile(), &s, &c, PriorBand::uniform(4.0))
+            .unwrap();
         for x in 0..W as u16 {
             let r = st.prior_row(x).unwrap();
             assert!((r - 41.0).abs() < 0.5, "column {x}: prior {r}");

@@ -519,6 +519,38 @@ impl FloorGeometry {
         Ok(())
     }
 
+    /// The geometry from what a robot's builder measures with a tape —
+    /// camera and laser heights, and how far ahead the laser meets a level
+    /// floor — plus the camera's focal length and centre row, and the row
+    /// the line takes on that floor in the middle column (a calibration,
+    /// `laserline calibrate stripe`), which fixes the camera's pitch.
+    pub fn from_floor_row(
+        camera_height_mm: f32,
+        laser_height_mm: f32,
+        floor_distance_mm: f32,
+        focal_px: f32,
+        centre_row: f32,
+        floor_row: f32,
+    ) -> Result<FloorGeometry, GeometryError> {
+        if !(floor_distance_mm.is_finite() && floor_distance_mm > 0.0) {
+            return Err(GeometryError::Pitch);
+        }
+        if !(focal_px.is_finite() && focal_px > 0.0 && floor_row.is_finite()) {
+            return Err(GeometryError::Focal);
+        }
+        let g = FloorGeometry {
+            camera_height_mm,
+            laser_height_mm,
+            pitch: libm::atan2f(laser_height_mm, floor_distance_mm),
+            camera_pitch: libm::atan2f(camera_height_mm, floor_distance_mm)
+                - libm::atanf((floor_row - centre_row) / focal_px),
+            focal_px,
+            centre_row,
+        };
+        g.validate()?;
+        Ok(g)
+    }
+
     /// Where the laser meets the floor (mm ahead).
     pub fn floor_distance(&self) -> f32 {
         self.laser_height_mm / libm::tanf(self.pitch)
@@ -547,6 +579,27 @@ impl FloorGeometry {
     /// The row of the line on a clear floor.
     pub fn floor_row(&self) -> Option<f32> {
         self.row_at(self.floor_distance())
+    }
+
+    /// How many rows the floor line moves (signed, + down the image) when
+    /// the robot pitches nose-down by one radian: camera and laser turn
+    /// together, so the sheet meets the floor nearer and the line moves as
+    /// it would for a wall at that distance. The slope of the floor row
+    /// over ±1 mrad; `None` when either side has no floor row (a sheet
+    /// near the horizontal).
+    pub fn pitch_rows_per_radian(&self) -> Option<f32> {
+        const D: f32 = 1e-3;
+        let tilted = |d: f32| FloorGeometry {
+            pitch: self.pitch + d,
+            camera_pitch: self.camera_pitch + d,
+            ..*self
+        };
+        let (down, up) = (tilted(D), tilted(-D));
+        if down.validate().is_err() || up.validate().is_err() {
+            return None;
+        }
+        let k = (down.floor_row()? - up.floor_row()?) / (2.0 * D);
+        k.is_finite().then_some(k)
     }
 
     /// Height above the floor of the surface that puts the line on `row`:
@@ -898,6 +951,48 @@ mod tests {
         bad = g;
         bad.pitch = 0.0;
         assert_eq!(bad.validate(), Err(GeometryError::Pitch));
+    }
+
+    #[test]
+    fn geometry_from_the_builders_measurements() {
+        let g = robot();
+        let (zf, fr) = (g.floor_distance(), g.floor_row().unwrap());
+        let m = FloorGeometry::from_floor_row(120.0, 60.0, zf, 500.0, 240.0, fr).unwrap();
+        assert!((m.pitch - g.pitch).abs() < 1e-5 && (m.camera_pitch - g.camera_pitch).abs() < 1e-5);
+        assert!((m.floor_row().unwrap() - fr).abs() < 1e-2);
+        let bad =
+            |d: f32, f: f32, r: f32| FloorGeometry::from_floor_row(120.0, 60.0, d, f, 240.0, r);
+        assert_eq!(bad(0.0, 500.0, fr), Err(GeometryError::Pitch));
+        assert_eq!(bad(zf, f32::NAN, fr), Err(GeometryError::Focal));
+        assert_eq!(bad(zf, 500.0, f32::INFINITY), Err(GeometryError::Focal));
+        let same = FloorGeometry::from_floor_row(60.0, 60.0, zf, 500.0, 240.0, fr);
+        assert_eq!(same, Err(GeometryError::NoBaseline));
+    }
+
+    #[test]
+    fn rows_per_radian_of_pitch() {
+        let g = robot();
+        let k = g.pitch_rows_per_radian().unwrap();
+        // Nose down by 0.01 rad: camera and laser turn together.
+        let d = 0.01;
+        let tilted = FloorGeometry {
+            pitch: g.pitch + d,
+            camera_pitch: g.camera_pitch + d,
+            ..g
+        };
+        let moved = tilted.floor_row().unwrap() - g.floor_row().unwrap();
+        assert!((moved - k * d).abs() < 0.02 * moved.abs(), "{moved} vs {k}");
+        // The sheet meets the floor nearer, and with the camera above the
+        // laser nearer is lower: the line moves down.
+        assert!(k > 0.0, "{k}");
+        let below = FloorGeometry {
+            camera_height_mm: 40.0,
+            ..g
+        };
+        assert!(below.pitch_rows_per_radian().unwrap() < 0.0);
+        // A sheet that would leave the floor when pitched up: no answer.
+        let grazing = FloorGeometry { pitch: 0.0005, ..g };
+        assert_eq!(grazing.pitch_rows_per_radian(), None);
     }
 
     #[test]

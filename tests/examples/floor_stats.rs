@@ -2,7 +2,7 @@
 //! line is on the floor and on obstacles relative to the calibrated floor
 //! (debugging aid): `cargo run --release -p laserline-tests --example
 //! floor_stats -- [SCENES]`.
-use laserline_tests::pipeline::{Product, SimDetector, PRIOR_BAND};
+use laserline_tests::pipeline::{Product, SimDetector};
 use laserline_tests::sim::{random_scene, render, shoot, HitKind, Scene};
 
 fn profile_of(
@@ -132,12 +132,11 @@ fn main() {
         println!("  near-wall scene {}: median ratio {:.2}", e.0, e.1);
     }
     println!(
-        "floor offset from calibration, middle: p1 {:.1} p50 {:.1} p99 {:.1} max|.| {:.1} rows (band {:.1})",
+        "floor offset from calibration, middle: p1 {:.1} p50 {:.1} p99 {:.1} max|.| {:.1} rows",
         pct(&mut mids.clone(), 0.01),
         pct(&mut mids.clone(), 0.5),
         pct(&mut mids.clone(), 0.99),
         mids.iter().fold(0f32, |a, b| a.max(b.abs())),
-        PRIOR_BAND * 480.0
     );
     println!(
         "roll at the ends: p50 {:.1} p99 {:.1} max {:.1}",

@@ -11,7 +11,10 @@
 //!   whether an obstacle moves the line up or down the image).
 
 use crate::sim::{Frame, Scene};
-use laserline_kernel::decide::{self, Decision, Reason, Steering, SteeringParams, Verdict};
+use laserline_kernel::decide::{
+    self, Decision, PriorBand, Reason, Steering, SteeringParams, Verdict,
+};
+use laserline_kernel::range::FloorGeometry;
 use laserline_kernel::{Channel, Config, Connectivity, Detector, PixelFormat, Span, Threshold};
 
 /// The detector the simulator suites use: frames up to 1024 columns, every
@@ -60,15 +63,44 @@ pub fn thesis_decision(frame: &Frame) -> Decision {
     }
 }
 
-/// How far (fraction of the height) a frame's floor may be from the
-/// calibrated one, in the middle and at the ends: the pitch and roll of a
-/// robot on uneven ground. On the simulated rigs a pitch moves the line
-/// about 1200 rows per radian at 480 (scene 1/171: 0.0174 rad, 21.5 rows),
-/// so this band (19 rows) covers ±0.016 rad of the ±0.02 rad the "tilted"
-/// scenes draw. Wider measured worse: 0.055 gave 47 false forwards (walls
-/// taken for a pitched floor) for 28 false turns over seeds 1–3, against
-/// 32 and 33; widening only toward "farther", by 1.4×, 36 and 33.
-pub const PRIOR_BAND: f32 = 0.04;
+/// Largest pitch (radians) of the robot on uneven ground that the
+/// calibrated product takes for floor: what the "tilted" scenes draw (the
+/// others draw a tenth to a quarter of it). The product's tilt limits are
+/// the robot's specification, not a fit: a frame tilted further is an
+/// obstacle, which is safe.
+pub const TILT_PITCH: f32 = 0.02;
+/// Largest roll (radians), likewise.
+pub const TILT_ROLL: f32 = 0.03;
+
+/// The calibrated floor's band for `scene`'s build: [`TILT_PITCH`] and
+/// [`TILT_ROLL`] in rows of the geometry its builder measured (camera and
+/// laser heights, where the laser meets a level floor, the camera's focal
+/// length) and `floor_row`, the calibrated floor's row in the middle
+/// column ([`PriorBand::for_geometry`]). `None` when the geometry does not
+/// work (the laser at the camera's height).
+///
+/// A fixed band in rows (4 % of the height, 19 rows, before) covered from
+/// 0.008 to 0.09 rad of pitch across the simulated builds, whose line
+/// moves 215 to 2330 rows per radian: walls were taken for a pitched floor
+/// on the builds whose line hardly moves, tilted floors for obstacles on
+/// the others. Over seeds 1–3 (600 scenes each) this band cut the false
+/// forwards from 32 to 19 and the false turns from 33 to 29.
+pub fn tilt_band(scene: &Scene, floor_row: f32) -> Option<PriorBand> {
+    let r = &scene.rig;
+    let cam = r.camera(scene.width, scene.height);
+    let mm = |m: f64| (m * 1000.0) as f32;
+    let g = FloorGeometry::from_floor_row(
+        mm(r.camera_height),
+        mm(r.laser_height),
+        mm(r.nominal_distance),
+        cam.fy as f32,
+        cam.cy as f32,
+        floor_row,
+    )
+    .ok()?;
+    let (w, h) = (scene.width as u16, scene.height as u16);
+    Some(PriorBand::for_geometry(&g, w, h, TILT_PITCH, TILT_ROLL))
+}
 
 /// The product pipeline's state: detector and steering for a robot build.
 pub struct Product {
@@ -109,8 +141,8 @@ impl Product {
     /// As [`for_scene`](Self::for_scene), calibrated: the robot's floor is
     /// measured once, by the product itself, on a clear level floor (the
     /// same rig and room, nothing on the floor, no tilt), and given to the
-    /// steering as its prior, per column, with a band of [`PRIOR_BAND`] of
-    /// the height; and the stripe set to the band `laserline calibrate
+    /// steering as its prior, per column, with the band of the robot's tilt
+    /// limits ([`tilt_band`]); and the stripe set to the band `laserline calibrate
     /// stripe` prints for that frame (the line's rows on the whole frame, 5 %
     /// of the height either side), as docs/DEPLOY.md has the owner do: the
     /// kernel's default 70–90 % cuts off the ends of a pipe's curved line.
@@ -127,7 +159,10 @@ impl Product {
         // rows, 2nd to 98th percentile, 5 % of the height either side) as
         // the stripe.
         p.stripe = Some((0.0, 1.0));
-        p.calibrate(&frame, PRIOR_BAND * scene.height as f32).ok()?;
+        // The band needs the calibrated row: a first pass finds it.
+        p.calibrate(&frame, PriorBand::uniform(1.0)).ok()?;
+        let mid = p.prior_row(scene.width as u16 / 2)?;
+        p.calibrate(&frame, tilt_band(scene, mid)?).ok()?;
         let mut rows: Vec<f32> = (0..scene.width as u16)
             .filter_map(|x| p.prior_row(x))
             .collect();
@@ -140,7 +175,7 @@ impl Product {
 
     /// Calibrates on a clear-floor frame (see
     /// [`Steering::calibrate`](laserline_kernel::decide::Steering::calibrate)).
-    pub fn calibrate(&mut self, frame: &Frame, band: f32) -> Result<(), String> {
+    pub fn calibrate(&mut self, frame: &Frame, band: PriorBand) -> Result<(), String> {
         let cfg = self.config(frame).ok_or("frame size")?;
         let mut det = Box::new(SimDetector::new(cfg).map_err(|e| e.to_string())?);
         let s = det
