@@ -1,11 +1,12 @@
 //! Target 3: the app's parsers, through the `laserline` library target.
 //!
 //! The first byte picks the parser, the rest is its input:
-//! * 0 — the option value parsers (`A:B` fractions, channel, threshold) and
-//!   `Span::from_fractions` on what they accept;
+//! * 0 — the option value parsers (`A:B` fractions, channel, threshold,
+//!   tilt, rig) and `Span::from_fractions` on what they accept;
 //! * 1 — a whole command line of detector flags (clap, `DetectArgs`), turned
 //!   into a kernel configuration for an arbitrary frame size: whatever the
-//!   options layer accepts must give a stripe and corridor inside the frame;
+//!   options layer accepts must give a stripe and corridor inside the frame,
+//!   and a positive floor band (or an error naming its flag);
 //! * 2 — image file bytes (PNG, JPEG, PPM/PGM headers and bodies) through
 //!   `frames::decode`, the path `replay` reads files with, then the kernel on
 //!   the decoded frame as `replay` runs it;
@@ -30,7 +31,7 @@ struct Cli {
     detect: DetectArgs,
 }
 
-const FLAGS: [&str; 8] = [
+const FLAGS: [&str; 13] = [
     "--stripe",
     "--corridor",
     "--channel",
@@ -39,6 +40,11 @@ const FLAGS: [&str; 8] = [
     "--max-area",
     "--connectivity",
     "--blobs",
+    "--floor-band",
+    "--floor-tilt",
+    "--rig",
+    "--hfov",
+    "--floor",
 ];
 
 fn value_parsers(data: &[u8]) {
@@ -63,6 +69,14 @@ fn value_parsers(data: &[u8]) {
     }
     if let Err(e) = options::parse_threshold(v) {
         assert!(e.to_string().contains("--threshold"), "{e}");
+    }
+    match options::parse_tilt(v) {
+        Ok((p, r)) => assert!(p > 0.0 && p < 0.53 && r > 0.0 && r < 0.53, "{v:?}"),
+        Err(e) => assert!(e.to_string().contains("--floor-tilt"), "{e}"),
+    }
+    match options::parse_rig(v) {
+        Ok((c, l, f)) => assert!(c > 0.0 && l > 0.0 && f > 0.0 && c != l, "{v:?}"),
+        Err(e) => assert!(e.to_string().contains("--rig"), "{e}"),
     }
 }
 
@@ -98,6 +112,24 @@ fn command_line(data: &[u8]) {
     let Ok(cfg) = d.config(w, h, format, None) else {
         return;
     };
+    // The floor band, for a calibration with the line across the middle:
+    // a positive finite band, or an error naming the flag at fault.
+    let rows = vec![Some(h as f32 / 2.0); cfg.width as usize];
+    match d.floor_band(&rows, cfg.width, cfg.height) {
+        Ok(band) => assert!(
+            band.middle.is_finite()
+                && band.middle > 0.0
+                && band.ends.is_finite()
+                && band.ends > 0.0,
+            "{argv:?}: {band:?}"
+        ),
+        Err(e) => assert!(
+            ["--rig", "--floor-tilt", "--floor-band", "--hfov", "--floor"]
+                .iter()
+                .any(|f| e.to_string().contains(f)),
+            "{argv:?}: {e}"
+        ),
+    }
     // What the options layer accepts fits the frame.
     assert!(
         cfg.stripe.start < cfg.stripe.end && cfg.stripe.end as u32 <= h,

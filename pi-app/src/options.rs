@@ -3,7 +3,8 @@
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use laserline_kernel::decide::{Hysteresis, SteeringParams};
+use laserline_kernel::decide::{Hysteresis, PriorBand, SteeringParams};
+use laserline_kernel::range::FloorGeometry;
 use laserline_kernel::{Channel, Config, Connectivity, PixelFormat, Span, Threshold};
 
 /// The detector options of `../shared/DESIGN.md` §4.
@@ -61,9 +62,26 @@ pub struct DetectArgs {
     #[arg(long)]
     pub floor: Option<std::path::PathBuf>,
     /// How far a frame's floor may be from the calibrated one (pitch in the
-    /// middle, roll at the ends), as a fraction of the height.
+    /// middle, roll at the ends), as a fraction of the height. Replaced by
+    /// `--floor-tilt` when that is given.
     #[arg(long, default_value_t = 0.04)]
     pub floor_band: f32,
+    /// The robot's largest pitch and roll on uneven ground, `PITCH:ROLL` in
+    /// degrees (e.g. `1.1:1.7`): with `--floor` and `--rig`, the floor band
+    /// is these tilts in rows of this build. A pitch moves the line just as
+    /// a wall across the view does, so keep it to what the robot really
+    /// pitches.
+    #[arg(long, requires_all = ["floor", "rig"])]
+    pub floor_tilt: Option<String>,
+    /// The robot's build, `CAMERA:LASER:FLOOR` in millimetres: camera and
+    /// laser heights above the floor, and how far ahead the laser meets a
+    /// level floor (for `--floor-tilt`).
+    #[arg(long)]
+    pub rig: Option<String>,
+    /// The camera's horizontal field of view, degrees (for `--floor-tilt`;
+    /// the Pi camera v2's is 62.2).
+    #[arg(long, default_value_t = 62.2)]
+    pub hfov: f32,
     /// Include the blob list in each JSON line.
     #[arg(long)]
     pub blobs: bool,
@@ -113,6 +131,52 @@ pub fn parse_size(s: &str) -> Result<(u32, u32)> {
     Ok((w, h))
 }
 
+/// `--floor-tilt PITCH:ROLL` in degrees, each in (0, 30): radians.
+pub fn parse_tilt(s: &str) -> Result<(f32, f32)> {
+    let (p, r) = s.split_once(':').with_context(|| {
+        format!("--floor-tilt {s:?}: expected PITCH:ROLL in degrees, e.g. 1.1:1.7")
+    })?;
+    let deg = |name: &str, v: &str| -> Result<f32> {
+        let d: f32 = v
+            .trim()
+            .parse()
+            .map_err(|_| anyhow::anyhow!("--floor-tilt {s:?}: {name} {v:?} is not a number"))?;
+        if !(d > 0.0 && d < 30.0) {
+            bail!("--floor-tilt {s:?}: {name} must be in (0, 30) degrees");
+        }
+        Ok(d.to_radians())
+    };
+    Ok((deg("pitch", p)?, deg("roll", r)?))
+}
+
+/// `--rig CAMERA:LASER:FLOOR` in millimetres, each positive, camera and
+/// laser at different heights.
+pub fn parse_rig(s: &str) -> Result<(f32, f32, f32)> {
+    let parts: Vec<&str> = s.split(':').collect();
+    let [c, l, f] = parts[..] else {
+        bail!("--rig {s:?}: expected CAMERA:LASER:FLOOR in millimetres, e.g. 140:45:400");
+    };
+    let mm = |name: &str, v: &str| -> Result<f32> {
+        let x: f32 = v
+            .trim()
+            .parse()
+            .map_err(|_| anyhow::anyhow!("--rig {s:?}: {name} {v:?} is not a number"))?;
+        if !(x.is_finite() && x > 0.0) {
+            bail!("--rig {s:?}: {name} must be a positive number of millimetres");
+        }
+        Ok(x)
+    };
+    let (c, l, f) = (
+        mm("camera height", c)?,
+        mm("laser height", l)?,
+        mm("floor distance", f)?,
+    );
+    if c == l {
+        bail!("--rig {s:?}: camera and laser at the same height: the line never moves");
+    }
+    Ok((c, l, f))
+}
+
 pub fn parse_channel(s: &str) -> Result<Channel> {
     Ok(match s {
         "red" => Channel::Red,
@@ -160,7 +224,65 @@ impl DetectArgs {
             "an odd number in 1..=31",
         )?;
         parse_auto_u8("ridge", &self.ridge, |d| d <= 15, "0..=15")?;
+        if !(self.floor_band.is_finite() && self.floor_band > 0.0 && self.floor_band < 1.0) {
+            bail!(
+                "--floor-band {}: must be a fraction in (0, 1)",
+                self.floor_band
+            );
+        }
+        if let Some(t) = &self.floor_tilt {
+            parse_tilt(t)?;
+        }
+        if let Some(r) = &self.rig {
+            let (camera, laser, _) = parse_rig(r)?;
+            // The build fixes which way a nearer surface moves the line.
+            let nearer = if laser > camera { "up" } else { "down" };
+            if self.nearer != nearer {
+                bail!(
+                    "--rig {r:?}: the laser is {} the camera, so an obstacle moves the line {nearer}, but --nearer is {}",
+                    if laser > camera { "above" } else { "below" },
+                    self.nearer
+                );
+            }
+        }
+        if !(self.hfov.is_finite() && self.hfov > 0.0 && self.hfov < 180.0) {
+            bail!("--hfov {}: must be in (0, 180) degrees", self.hfov);
+        }
         Ok(())
+    }
+
+    /// The calibrated floor's band for frames `width` × `height` whose
+    /// calibration puts the floor at `floor_rows`: `--floor-tilt` in rows of
+    /// the `--rig` build (through the kernel's geometry), else
+    /// `--floor-band` of the height at the middle and the ends.
+    pub fn floor_band(
+        &self,
+        floor_rows: &[Option<f32>],
+        width: u16,
+        height: u16,
+    ) -> Result<PriorBand> {
+        self.validate()?;
+        let (Some(tilt), Some(rig)) = (&self.floor_tilt, &self.rig) else {
+            return Ok(PriorBand::uniform(self.floor_band * height as f32));
+        };
+        let (pitch, roll) = parse_tilt(tilt)?;
+        let (camera, laser, floor) = parse_rig(rig)?;
+        // The row in the middle column, or the known one nearest to it.
+        let mid = width as usize / 2;
+        let row = (0..floor_rows.len())
+            .filter_map(|x| floor_rows[x].map(|r| (x.abs_diff(mid), r)))
+            .min_by_key(|&(d, _)| d)
+            .map(|(_, r)| r)
+            .context("--floor: no floor row in any column")?;
+        let focal = width as f32 / 2.0 / (self.hfov.to_radians() / 2.0).tan();
+        let g =
+            FloorGeometry::from_floor_row(camera, laser, floor, focal, height as f32 / 2.0, row)
+                .map_err(|e| anyhow::anyhow!("--rig {rig:?}: {e}"))?;
+        let band = PriorBand::for_geometry(&g, width, height, pitch, roll);
+        if !(band.middle.is_finite() && band.ends.is_finite()) {
+            bail!("--rig {rig:?}: the line on this build does not move with a tilt");
+        }
+        Ok(band)
     }
 
     /// Whether `--stripe auto` was asked for.
@@ -254,4 +376,108 @@ pub fn parse_auto_u8(
 
 fn to_u16(what: &str, v: u32) -> Result<u16> {
     u16::try_from(v).map_err(|_| anyhow::anyhow!("{what} {v} is too large (at most 65535)"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct A {
+        #[command(flatten)]
+        d: DetectArgs,
+    }
+
+    fn args(extra: &[&str]) -> DetectArgs {
+        let mut v = vec!["x"];
+        v.extend_from_slice(extra);
+        A::try_parse_from(v).unwrap().d
+    }
+
+    #[test]
+    fn the_floor_band_from_the_tilt_limits_of_the_build() {
+        let rows = vec![Some(384.0f32); 640];
+        // Without --floor-tilt: the fraction of the height, both ways.
+        let b = args(&[]).floor_band(&rows, 640, 480).unwrap();
+        assert_eq!(b, PriorBand::uniform(0.04 * 480.0));
+        let tilt = [
+            "--floor",
+            "f.json",
+            "--rig",
+            "140:45:400",
+            "--nearer",
+            "down",
+        ];
+        let band = |t: &str| {
+            let mut v = tilt.to_vec();
+            v.extend(["--floor-tilt", t]);
+            args(&v).floor_band(&rows, 640, 480).unwrap()
+        };
+        let b = band("1.15:1.72");
+        // Twice the tilt, twice the band (above the floor of 1 % of the
+        // height); the ends from the roll alone.
+        let b2 = band("2.3:3.44");
+        assert!(
+            (b2.middle - 2.0 * b.middle).abs() < 1e-3 * b.middle,
+            "{b:?} {b2:?}"
+        );
+        assert!(
+            (b2.ends - 2.0 * b.ends).abs() < 1e-3 * b.ends,
+            "{b:?} {b2:?}"
+        );
+        assert!(b.middle > 4.8 && b.ends > 4.8, "{b:?}");
+        let b3 = band("1.15:3.44");
+        assert!(
+            (b3.middle - b.middle).abs() < 1e-4 && b3.ends > 1.9 * b.ends,
+            "{b3:?}"
+        );
+    }
+
+    #[test]
+    fn bad_tilts_and_rigs_name_the_flag_and_the_value() {
+        for (t, want) in [
+            ("1.1", "--floor-tilt \"1.1\": expected PITCH:ROLL"),
+            ("x:1", "--floor-tilt \"x:1\": pitch \"x\" is not a number"),
+            (
+                "1:0",
+                "--floor-tilt \"1:0\": roll must be in (0, 30) degrees",
+            ),
+            ("1:45", "roll must be in (0, 30)"),
+        ] {
+            let e = parse_tilt(t).unwrap_err().to_string();
+            assert!(e.contains(want), "{t}: {e}");
+        }
+        for (r, want) in [
+            ("140:45", "expected CAMERA:LASER:FLOOR"),
+            ("140:-45:400", "laser height must be a positive"),
+            ("140:45:far", "floor distance \"far\" is not a number"),
+            ("140:140:400", "the same height"),
+        ] {
+            let e = parse_rig(r).unwrap_err().to_string();
+            assert!(e.contains(want), "{r}: {e}");
+        }
+        // Checked with the other options, before any frame.
+        let e = args(&["--floor", "f", "--rig", "1:1:1", "--floor-tilt", "1:1"])
+            .validate()
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("--rig \"1:1:1\""), "{e}");
+        // A rig and --nearer that disagree about the build.
+        let e = args(&["--rig", "140:45:400"])
+            .validate()
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("obstacle moves the line down, but --nearer is up"),
+            "{e}"
+        );
+        let e = args(&["--floor-band", "0"])
+            .validate()
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("--floor-band 0"), "{e}");
+        // --floor-tilt needs the calibrated floor and the build.
+        assert!(A::try_parse_from(["x", "--floor-tilt", "1:1"]).is_err());
+    }
 }

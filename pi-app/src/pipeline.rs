@@ -14,7 +14,7 @@ use crate::ranges::Ranger;
 use crate::report::{BlobJson, FrameLine, GapJson};
 use anyhow::{anyhow, bail, Context, Result};
 use laserline_kernel::band::BandFinder;
-use laserline_kernel::decide::{self, Decision, PriorBand, Steering, Verdict};
+use laserline_kernel::decide::{self, Decision, Steering, Verdict};
 use laserline_kernel::range::Ranging;
 use laserline_kernel::{Detector, PixelFormat, Span};
 use std::time::Instant;
@@ -199,7 +199,13 @@ impl Pipeline {
                 if let Some(f) = &self.floor {
                     f.check_size(width, height)?;
                     let rows = &f.file.floor_rows;
-                    let band = PriorBand::uniform(self.args.floor_band * height as f32);
+                    let band = self.args.floor_band(rows, cfg.width, cfg.height)?;
+                    if self.args.floor_tilt.is_some() {
+                        eprintln!(
+                            "laserline: --floor-tilt: the floor may move {:.1} rows in the middle, {:.1} at the ends",
+                            band.middle, band.ends
+                        );
+                    }
                     self.steering
                         .set_prior(cfg.width, |x| rows.get(x as usize).copied().flatten(), band)
                         .map_err(|e| anyhow!("--floor {}: {e}", f.path.display()))?;

@@ -10,6 +10,18 @@ use std::process::Command;
 
 #[test]
 fn the_readme_command_on_the_samples() {
+    check(&[]);
+}
+
+/// The same with the floor band from the robot's tilt limits in rows of
+/// its build (the simulator's default rig: camera 140 mm, laser 45 mm,
+/// meeting the floor 400 mm ahead) instead of a fixed fraction.
+#[test]
+fn the_samples_with_the_band_from_the_rig() {
+    check(&["--rig", "140:45:400", "--floor-tilt", "1.15:1.72"]);
+}
+
+fn check(extra: &[&str]) {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
     let samples = root.join("samples");
     let out = Command::new(env!("CARGO_BIN_EXE_laserline"))
@@ -22,6 +34,7 @@ fn the_readme_command_on_the_samples() {
             "--floor",
         ])
         .arg(samples.join("floor.json"))
+        .args(extra)
         .arg(&samples)
         .output()
         .expect("run laserline");
