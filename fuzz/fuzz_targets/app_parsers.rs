@@ -10,7 +10,10 @@
 //! * 2 — image file bytes (PNG, JPEG, PPM/PGM headers and bodies) through
 //!   `frames::decode`, the path `replay` reads files with, then the kernel on
 //!   the decoded frame as `replay` runs it;
-//! * 3 — TODO(config): the TOML `--config` file parser, once it is in main;
+//! * 3 — a `--config` file's bytes through `config_file::merge` for a
+//!   `replay` with the detector flags: an error names `--config` and the
+//!   file; what it accepts comes only from known keys, keeps the command
+//!   line's own arguments, and parses or fails like the same flags typed;
 //! * 4 — TODO(calibrate): the calibration record (YAML) parser, once it is
 //!   in main.
 #![no_main]
@@ -29,6 +32,24 @@ type AppDetector = Detector<4096, 2048, 4096, 1024>;
 struct Cli {
     #[command(flatten)]
     detect: DetectArgs,
+}
+
+/// `laserline replay` as far as `--config` sees it: the detector flags.
+#[derive(Parser, Debug)]
+struct Top {
+    #[command(subcommand)]
+    cmd: Sub,
+}
+
+#[derive(clap::Subcommand, Debug)]
+enum Sub {
+    Replay {
+        #[command(flatten)]
+        detect: DetectArgs,
+        #[arg(long)]
+        config: Option<String>,
+        paths: Vec<String>,
+    },
 }
 
 const FLAGS: [&str; 13] = [
@@ -161,6 +182,63 @@ fn command_line(data: &[u8]) {
     }
 }
 
+fn config_file(data: &[u8]) {
+    use clap::CommandFactory;
+    use std::ffi::OsString;
+    let path = std::env::temp_dir().join(format!("laserline-fuzz-{}.toml", std::process::id()));
+    std::fs::write(&path, data).expect("temp file");
+    let p = path.to_string_lossy().into_owned();
+    let args: Vec<OsString> = ["laserline", "replay", "--config", &p, "frame.png"]
+        .iter()
+        .map(OsString::from)
+        .collect();
+    let cmd = Top::command();
+    let (out, from) = match laserline::config_file::merge(&cmd, args.clone()) {
+        Ok(v) => v,
+        Err(e) => {
+            let m = e.to_string();
+            assert!(m.contains("--config") && m.contains(&p), "{m}");
+            return;
+        }
+    };
+    // The command line's own arguments, in order, after the subcommand.
+    assert_eq!(&out[..2], &args[..2]);
+    assert_eq!(&out[out.len() - 3..], &args[2..]);
+    let sub = cmd.find_subcommand("replay").expect("replay");
+    for k in &from.keys {
+        assert!(
+            sub.get_arguments()
+                .any(|a| a.get_long() == Some(k.as_str())),
+            "{k}: not a flag of replay"
+        );
+    }
+    // The merged flags parse (or fail) as typed flags would; a failure's
+    // message, explained, points at the key and the file.
+    match Top::try_parse_from(&out) {
+        Ok(Top {
+            cmd: Sub::Replay { detect, paths, .. },
+        }) => {
+            assert_eq!(paths, ["frame.png"]);
+            if let Err(e) = detect.validate() {
+                let msg = e.to_string();
+                let m = from.explain(&msg);
+                // `--k` as a whole flag, not the start of a longer one.
+                let names = |k: &str| {
+                    let f = format!("--{k}");
+                    msg.match_indices(&f).any(|(i, _)| {
+                        !msg[i + f.len()..].starts_with(|c: char| c.is_alphanumeric() || c == '-')
+                    })
+                };
+                assert!(m.starts_with(&msg), "{m}");
+                if from.keys.iter().any(|k| names(k)) {
+                    assert!(m.contains(&p), "{m}");
+                }
+            }
+        }
+        Err(_) => {}
+    }
+}
+
 fn image_bytes(data: &[u8]) {
     let Ok(frame) = frames::decode(data) else {
         return;
@@ -209,10 +287,7 @@ fuzz_target!(|data: &[u8]| {
         0 => value_parsers(rest),
         1 => command_line(rest),
         2 => image_bytes(rest),
-        // TODO(config): fuzz the TOML `--config` parser here when it lands:
-        // any bytes → parse → Ok config whose keys all mirror flags, or an
-        // error naming the file and the key; never a panic.
-        3 => {}
+        3 => config_file(rest),
         // TODO(calibrate): fuzz the calibration record parser here when it
         // lands: any bytes → parse → a record with image size, h and at
         // least the points the fit needs, or an error naming the field.
