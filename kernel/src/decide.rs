@@ -412,7 +412,9 @@ impl<const W: usize> Steering<W> {
 
     /// Calibrates on a frame of a clear floor: its usable line points on
     /// the floor line ([`reject_off_floor`]: not a red thing elsewhere in
-    /// view) become the prior (see [`set_prior`](Self::set_prior)).
+    /// view) become the prior (see [`set_prior`](Self::set_prior)). A frame
+    /// whose points scatter about any floor line ([`floor_scatter`] above
+    /// [`MAX_SCATTER`]) is refused: a wrong prior is worse than none.
     pub fn calibrate(
         &mut self,
         profile: &LineProfile<W>,
@@ -424,8 +426,22 @@ impl<const W: usize> Steering<W> {
             return Err(PriorError::TooFewColumns { known: 0 });
         }
         let width = profile.width().min(W as u16);
-        self.usable_points(profile, width);
         let w = width as usize;
+        // Whether there is a line at all: the scatter of every column's
+        // point, before the usable-point filter (which keeps little clusters
+        // of noise as well as the line).
+        for x in 0..width {
+            self.floor[x as usize] = profile.at(x).map_or(f32::NAN, |p| p.row);
+        }
+        if let Some(s) = floor_scatter(&self.floor[..w], &mut self.rows[..w]) {
+            if s > MAX_SCATTER * config.height as f32 {
+                self.floor[..w].fill(f32::NAN);
+                return Err(PriorError::Scattered {
+                    rows: libm::ceilf(s).min(u16::MAX as f32) as u16,
+                });
+            }
+        }
+        self.usable_points(profile, width);
         reject_off_floor(&mut self.rows[..w], &mut self.floor[..w], config.height);
         let rows = self.rows;
         self.set_prior(
@@ -1060,6 +1076,51 @@ pub fn reject_off_floor(rows: &mut [f32], scratch: &mut [f32], height: u16) {
     }
 }
 
+/// How far the finite `rows` (one per column, NaN: none) scatter about
+/// their own local course, in rows: 1.4826 × the median distance of each
+/// point from the median of the points within `w/64` columns of it (at
+/// most 31), the σ of a normal scatter. A floor line is smooth however it
+/// curves (a pipe), so its points sit within a row or so of that course;
+/// points strewn over the stripe (no line seen: a room too bright for the
+/// laser, the laser off) scatter by tens of rows. `None` with fewer than
+/// three points; `scratch` needs as many entries as `rows`.
+pub fn floor_scatter(rows: &[f32], scratch: &mut [f32]) -> Option<f32> {
+    let w = rows.len().min(scratch.len());
+    let rows = &rows[..w];
+    let r = (w / 64).clamp(1, PRIOR_RADIUS_MAX);
+    let mut win = [0.0f32; 2 * PRIOR_RADIUS_MAX + 1];
+    let mut n = 0;
+    for (x, &v) in rows.iter().enumerate() {
+        if !v.is_finite() {
+            continue;
+        }
+        let (lo, hi) = (x.saturating_sub(r), (x + r).min(w - 1));
+        let mut k = 0;
+        for &u in rows[lo..=hi].iter().filter(|u| u.is_finite()) {
+            win[k] = u;
+            k += 1;
+        }
+        let near = &mut win[..k];
+        near.sort_unstable_by(|a, b| a.total_cmp(b));
+        scratch[n] = libm::fabsf(v - near[k / 2]);
+        n += 1;
+    }
+    if n < 3 {
+        return None;
+    }
+    let d = &mut scratch[..n];
+    d.sort_unstable_by(|a, b| a.total_cmp(b));
+    Some(1.4826 * d[n / 2])
+}
+
+/// A calibration whose line points scatter more than this fraction of the
+/// height about their own course ([`floor_scatter`]) is refused: no laser
+/// line was seen clearly enough to be the floor's. On the simulator's
+/// clear-floor calibrations (seeds 1–4, 2400 frames, dark pipes to bright
+/// rooms) a seen line scatters by at most 0.52 rows at 480, and the frames
+/// where the bright room hid the line by 5 to 95: this is 2.4 rows.
+pub const MAX_SCATTER: f32 = 0.005;
+
 /// The median of the finite rows (`from` `None`), or of their distances
 /// from the line `from`, sorted in `scratch`; `None` when there are none.
 fn median_of_finite(rows: &[f32], scratch: &mut [f32], from: Option<FloorLine>) -> Option<f32> {
@@ -1225,6 +1286,12 @@ pub enum PriorError {
         /// Columns with a row.
         known: u16,
     },
+    /// The calibration frame's line points scatter about any floor line by
+    /// more than [`MAX_SCATTER`] of the height ([`floor_scatter`]).
+    Scattered {
+        /// Their scatter, rows (rounded up).
+        rows: u16,
+    },
 }
 
 impl core::fmt::Display for PriorError {
@@ -1237,6 +1304,11 @@ impl core::fmt::Display for PriorError {
             PriorError::TooFewColumns { known } => write!(
                 f,
                 "floor: only {known} columns have a floor row (20 % of the width needed)"
+            ),
+            PriorError::Scattered { rows } => write!(
+                f,
+                "floor: the line's points scatter by {rows} rows about any floor line: no clear \
+                 laser line (a room too bright for the laser, or the laser off?)"
             ),
         }
     }
@@ -1690,6 +1762,74 @@ mod tests {
     /// Calibrating past a red decal brighter than the line: the decal's
     /// columns do not pull the prior off the floor (before, the running
     /// median took a band wider than its window as the floor).
+    #[test]
+    fn a_calibration_without_a_clear_line_is_refused() {
+        // A laser hidden by a bright room: the strongest point of each
+        // column lands anywhere, in little clusters of two or three columns
+        // (which is what the usable-point filter keeps).
+        let mut seed = 11u32;
+        let rows: std::vec::Vec<usize> = (0..W / 3 + 1)
+            .map(|_| {
+                seed = seed.wrapping_mul(1_103_515_245).wrapping_add(12345);
+                2 + (seed >> 16) as usize % 50
+            })
+            .collect();
+        let f = frame(|x| Some(rows[x / 3]));
+        let mut c = Config::new(W as u16, H as u16, PixelFormat::Gray8);
+        c.stripe = Span::new(0, H as u16);
+        c.threshold = Threshold::Fixed(100);
+        c.smooth = 1;
+        c.ridge = 0;
+        let mut d: Detector<W, 100, 200, 64> = Detector::new(c).unwrap();
+        let s = d.process_frame(&f, W, false).unwrap();
+        let mut st = Steering::new(SteeringParams::default());
+        let e = st.calibrate(d.profile(), &s, &c, PriorBand::uniform(4.0));
+        assert!(
+            matches!(e, Err(PriorError::Scattered { rows }) if rows >= 2),
+            "{e:?}"
+        );
+        assert_eq!(st.prior_row(0), None, "no prior from it");
+        // A line curved like a pipe's, 12 rows from the middle to the ends,
+        // is a line.
+        let f = frame(|x| {
+            let u = (x as f32 - 100.0) / 100.0;
+            Some((40.0 - 12.0 * u * u).round() as usize)
+        });
+        let s = d.process_frame(&f, W, false).unwrap();
+        st.calibrate(d.profile(), &s, &c, PriorBand::uniform(4.0))
+            .unwrap();
+    }
+
+    #[test]
+    fn floor_scatter_is_small_on_any_smooth_line_and_large_on_noise() {
+        let mut scratch = [0.0f32; 640];
+        let arc: std::vec::Vec<f32> = (0..640)
+            .map(|x| {
+                let u = (x as f32 - 320.0) / 320.0;
+                300.0 - 40.0 * u * u + if x % 2 == 0 { 0.3 } else { -0.3 }
+            })
+            .collect();
+        let s = floor_scatter(&arc, &mut scratch).unwrap();
+        assert!(s < 0.6, "{s}");
+        let mut seed = 3u32;
+        let noise: std::vec::Vec<f32> = (0..640)
+            .map(|_| {
+                seed = seed.wrapping_mul(1_103_515_245).wrapping_add(12345);
+                200.0 + ((seed >> 16) % 100) as f32
+            })
+            .collect();
+        let s = floor_scatter(&noise, &mut scratch).unwrap();
+        assert!(s > 10.0, "{s}");
+        // Missing columns are skipped; too few points: no answer.
+        let mut gappy = arc.clone();
+        for r in gappy.iter_mut().step_by(3) {
+            *r = f32::NAN;
+        }
+        assert!(floor_scatter(&gappy, &mut scratch).unwrap() < 0.6);
+        assert_eq!(floor_scatter(&[1.0, f32::NAN, 2.0], &mut scratch), None);
+        assert_eq!(floor_scatter(&[], &mut []), None);
+    }
+
     #[test]
     fn calibration_ignores_a_red_thing_above_the_line() {
         let mut f = frame(|_| Some(40));

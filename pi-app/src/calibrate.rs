@@ -293,6 +293,10 @@ pub struct StripeJson {
     pub floor_rows: Vec<Option<f32>>,
     /// Fraction of columns with a floor row.
     pub coverage: f32,
+    /// How far the line's points scatter about their own course, rows (the
+    /// kernel's `floor_scatter`; more than `MAX_SCATTER` of the height is
+    /// refused as no clear line).
+    pub scatter: f32,
 }
 
 fn median(v: &mut [f32]) -> Option<f32> {
@@ -405,6 +409,17 @@ pub fn stripe(a: &StripeArgs) -> Result<StripeJson> {
     if floor_rows.iter().all(|r| r.is_none()) {
         bail!("no laser line found in any column of {n} frame(s)");
     }
+    // A line, or points strewn over the search band (the laser hidden by a
+    // bright room, or off)? The kernel's steering refuses the same.
+    let raw: Vec<f32> = floor_rows.iter().map(|r| r.unwrap_or(f32::NAN)).collect();
+    let scatter = laserline_kernel::decide::floor_scatter(&raw, &mut vec![0.0; raw.len()]);
+    let most = laserline_kernel::decide::MAX_SCATTER * height as f32;
+    if let Some(s) = scatter.filter(|&s| s > most) {
+        bail!(
+            "no clear laser line in {n} frame(s): its points scatter by {s:.1} rows about \
+             their course (a line scatters by under {most:.1}); darken the room or check the laser"
+        );
+    }
     let floor_rows = reject_outliers(floor_rows, height);
     let mut present: Vec<f32> = floor_rows.iter().flatten().copied().collect();
     if present.is_empty() {
@@ -430,6 +445,7 @@ pub fn stripe(a: &StripeArgs) -> Result<StripeJson> {
         floor_row,
         floor_rows,
         coverage,
+        scatter: scatter.unwrap_or(0.0),
     })
 }
 

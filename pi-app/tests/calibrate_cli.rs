@@ -210,6 +210,38 @@ fn stripe_on_clear_floor_frames() {
     assert!(bottom - top < 160, "band {top}..{bottom} is not a band");
     assert_eq!(v["floor_rows"].as_array().unwrap().len(), 640);
     assert!(v["coverage"].as_f64().unwrap() > 0.5, "{v}");
+    // The line is smooth: its points sit on their course.
+    assert!(v["scatter"].as_f64().unwrap() < 1.0, "{v}");
+}
+
+/// A frame where no line can be seen (a room too bright for the laser):
+/// each column's strongest red lands anywhere, in little clusters. Refused,
+/// saying why, rather than written as a floor.
+#[test]
+fn stripe_without_a_clear_line_is_refused() {
+    let (w, h) = (320u32, 240u32);
+    let mut seed = 5u32;
+    let rows: Vec<u32> = (0..w / 3 + 1)
+        .map(|_| {
+            seed = seed.wrapping_mul(1_103_515_245).wrapping_add(12345);
+            130 + (seed >> 16) % 100
+        })
+        .collect();
+    let img = image::RgbImage::from_fn(w, h, |x, y| {
+        let r = rows[(x / 3) as usize];
+        if (r..r + 3).contains(&y) {
+            image::Rgb([230, 40, 40])
+        } else {
+            image::Rgb([60, 55, 50])
+        }
+    });
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("speckle.png");
+    img.save(&f).unwrap();
+    fails_naming(
+        &["calibrate", "stripe", f.to_str().unwrap()],
+        &["no clear laser line", "scatter", "darken the room"],
+    );
 }
 
 #[test]

@@ -146,21 +146,32 @@ impl Product {
     /// stripe` prints for that frame (the line's rows on the whole frame, 5 %
     /// of the height either side), as docs/DEPLOY.md has the owner do: the
     /// kernel's default 70–90 % cuts off the ends of a pipe's curved line.
-    /// Returns `None` when the calibration frame shows too little line.
+    /// Returns `None` when the calibration frame shows too little line,
+    /// even after darkening a room too bright for it.
     pub fn calibrated_for_scene(scene: &Scene) -> Option<Product> {
         let mut cal = scene.clone();
         cal.world = cal.world.floor_only();
         cal.rig.roll = 0.0;
         cal.rig.pitch = 0.0;
-        let frame = crate::sim::render(&cal);
+        let mut frame = crate::sim::render(&cal);
         let mut p = Product::for_scene(scene);
         // As `calibrate stripe` does: the floor line found on the whole
         // frame (that is the prior), and the band it prints (the line's
         // rows, 2nd to 98th percentile, 5 % of the height either side) as
         // the stripe.
         p.stripe = Some((0.0, 1.0));
-        // The band needs the calibrated row: a first pass finds it.
-        p.calibrate(&frame, PriorBand::uniform(1.0)).ok()?;
+        // The band needs the calibrated row: a first pass finds it. When
+        // the room is too bright for the laser the calibration is refused
+        // (`PriorError::Scattered`), and the owner does what the message
+        // says: darkens the room (10 lux) and calibrates again.
+        if p.calibrate(&frame, PriorBand::uniform(1.0)).is_err() {
+            if cal.lux <= 10.0 {
+                return None;
+            }
+            cal.lux = 10.0;
+            frame = crate::sim::render(&cal);
+            p.calibrate(&frame, PriorBand::uniform(1.0)).ok()?;
+        }
         let mid = p.prior_row(scene.width as u16 / 2)?;
         p.calibrate(&frame, tilt_band(scene, mid)?).ok()?;
         let mut rows: Vec<f32> = (0..scene.width as u16)
