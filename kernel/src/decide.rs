@@ -1762,6 +1762,21 @@ mod tests {
     /// Calibrating past a red decal brighter than the line: the decal's
     /// columns do not pull the prior off the floor (before, the running
     /// median took a band wider than its window as the floor).
+    /// A steering calibrated on frame `f` (threshold 100, no smoothing or
+    /// ridge), and what the calibration said.
+    fn calibrated_on(f: &[u8]) -> (Steering<W>, Result<(), PriorError>) {
+        let mut c = Config::new(W as u16, H as u16, PixelFormat::Gray8);
+        c.stripe = Span::new(0, H as u16);
+        c.threshold = Threshold::Fixed(100);
+        c.smooth = 1;
+        c.ridge = 0;
+        let mut d: Detector<W, 100, 200, 64> = Detector::new(c).unwrap();
+        let s = d.process_frame(f, W, false).unwrap();
+        let mut st = Steering::new(SteeringParams::default());
+        let r = st.calibrate(d.profile(), &s, &c, PriorBand::uniform(4.0));
+        (st, r)
+    }
+
     #[test]
     fn a_calibration_without_a_clear_line_is_refused() {
         // A laser hidden by a bright room: the strongest point of each
@@ -1774,16 +1789,7 @@ mod tests {
                 2 + (seed >> 16) as usize % 50
             })
             .collect();
-        let f = frame(|x| Some(rows[x / 3]));
-        let mut c = Config::new(W as u16, H as u16, PixelFormat::Gray8);
-        c.stripe = Span::new(0, H as u16);
-        c.threshold = Threshold::Fixed(100);
-        c.smooth = 1;
-        c.ridge = 0;
-        let mut d: Detector<W, 100, 200, 64> = Detector::new(c).unwrap();
-        let s = d.process_frame(&f, W, false).unwrap();
-        let mut st = Steering::new(SteeringParams::default());
-        let e = st.calibrate(d.profile(), &s, &c, PriorBand::uniform(4.0));
+        let (st, e) = calibrated_on(&frame(|x| Some(rows[x / 3])));
         assert!(
             matches!(e, Err(PriorError::Scattered { rows }) if rows >= 2),
             "{e:?}"
@@ -1791,13 +1797,11 @@ mod tests {
         assert_eq!(st.prior_row(0), None, "no prior from it");
         // A line curved like a pipe's, 12 rows from the middle to the ends,
         // is a line.
-        let f = frame(|x| {
+        let (_, r) = calibrated_on(&frame(|x| {
             let u = (x as f32 - 100.0) / 100.0;
             Some((40.0 - 12.0 * u * u).round() as usize)
-        });
-        let s = d.process_frame(&f, W, false).unwrap();
-        st.calibrate(d.profile(), &s, &c, PriorBand::uniform(4.0))
-            .unwrap();
+        }));
+        assert_eq!(r, Ok(()));
     }
 
     #[test]
@@ -1838,16 +1842,8 @@ mod tests {
                 f[y * W + x] = 250;
             }
         }
-        let mut c = Config::new(W as u16, H as u16, PixelFormat::Gray8);
-        c.stripe = Span::new(0, H as u16);
-        c.threshold = Threshold::Fixed(100);
-        c.smooth = 1;
-        c.ridge = 0;
-        let mut d: Detector<W, 100, 200, 64> = Detector::new(c).unwrap();
-        let s = d.process_frame(&f, W, false).unwrap();
-        let mut st = Steering::new(SteeringParams::default());
-        st.calibrate(d.profile(), &s, &c, PriorBand::uniform(4.0))
-            .unwrap();
+        let (st, r) = calibrated_on(&f);
+        assert_eq!(r, Ok(()));
         for x in 0..W as u16 {
             let r = st.prior_row(x).unwrap();
             assert!((r - 41.0).abs() < 0.5, "column {x}: prior {r}");

@@ -350,15 +350,8 @@ fn glyph(c: char) -> [u8; 7] {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::options::DetectArgs;
+    use crate::options::test_args;
     use crate::pipeline::Pipeline;
-    use clap::Parser;
-
-    #[derive(Parser)]
-    struct A {
-        #[command(flatten)]
-        d: DetectArgs,
-    }
 
     /// A grey frame with a bright line across the stripe and a gap in it.
     fn frame() -> (Vec<u8>, u32, u32) {
@@ -375,16 +368,8 @@ mod tests {
     #[test]
     fn draws_stripe_corridor_blobs_profile_and_words() {
         let (data, w, h) = frame();
-        let a = A::parse_from([
-            "x",
-            "--threshold",
-            "100",
-            "--channel",
-            "luma",
-            "--min-area",
-            "1",
-        ]);
-        let mut p = Pipeline::new(a.d).unwrap();
+        let d = test_args(&["--threshold", "100", "--channel", "luma", "--min-area", "1"]);
+        let mut p = Pipeline::new(d).unwrap();
         let f = FrameRef {
             data: &data,
             stride: w as usize,

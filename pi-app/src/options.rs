@@ -378,21 +378,30 @@ fn to_u16(what: &str, v: u32) -> Result<u16> {
     u16::try_from(v).map_err(|_| anyhow::anyhow!("{what} {v} is too large (at most 65535)"))
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
+/// The detector options that `flags` alone give (no command, no paths),
+/// or clap's refusal: for tests and the fuzz targets.
+pub fn parse_flags(flags: &[&str]) -> Result<DetectArgs, clap::Error> {
     use clap::Parser;
-
     #[derive(Parser)]
-    struct A {
+    struct Flags {
         #[command(flatten)]
         d: DetectArgs,
     }
+    let argv = std::iter::once("laserline").chain(flags.iter().copied());
+    Flags::try_parse_from(argv).map(|f| f.d)
+}
+
+/// [`parse_flags`] of flags a test knows to be good.
+pub fn test_args(flags: &[&str]) -> DetectArgs {
+    parse_flags(flags).expect("test flags parse")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
 
     fn args(extra: &[&str]) -> DetectArgs {
-        let mut v = vec!["x"];
-        v.extend_from_slice(extra);
-        A::try_parse_from(v).unwrap().d
+        test_args(extra)
     }
 
     #[test]
@@ -478,6 +487,6 @@ mod tests {
             .to_string();
         assert!(e.contains("--floor-band 0"), "{e}");
         // --floor-tilt needs the calibrated floor and the build.
-        assert!(A::try_parse_from(["x", "--floor-tilt", "1:1"]).is_err());
+        assert!(parse_flags(&["--floor-tilt", "1:1"]).is_err());
     }
 }

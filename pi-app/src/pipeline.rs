@@ -423,18 +423,11 @@ impl BandSearch {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use clap::Parser;
-
-    #[derive(Parser)]
-    struct A {
-        #[command(flatten)]
-        d: DetectArgs,
-    }
 
     fn args(extra: &[&str]) -> DetectArgs {
-        let mut v = vec!["x", "--channel", "luma", "--threshold", "100"];
+        let mut v = vec!["--channel", "luma", "--threshold", "100"];
         v.extend_from_slice(extra);
-        A::parse_from(v).d
+        options::test_args(&v)
     }
 
     /// A stream whose rows are padded (a driver's stride) subtracts the

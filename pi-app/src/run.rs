@@ -700,7 +700,6 @@ mod tests {
     use super::*;
     use crate::capture::Captured;
     use crate::pipeline::BAND_FRAMES;
-    use clap::Parser;
     use laserline_kernel::drive::{DriveError, Output};
     use std::collections::VecDeque;
     use std::sync::Mutex;
@@ -852,22 +851,9 @@ mod tests {
 
     /// The detector options of these tests, plus `extra` flags.
     fn detect_args(extra: &[&str]) -> DetectArgs {
-        #[derive(Parser)]
-        struct A {
-            #[command(flatten)]
-            d: DetectArgs,
-        }
-        let mut v = vec![
-            "x",
-            "--channel",
-            "luma",
-            "--threshold",
-            "100",
-            "--min-area",
-            "1",
-        ];
+        let mut v = vec!["--channel", "luma", "--threshold", "100", "--min-area", "1"];
         v.extend_from_slice(extra);
-        A::parse_from(v).d
+        crate::options::test_args(&v)
     }
 
     /// Runs the script; returns the JSON lines and how it ended.
