@@ -65,7 +65,8 @@ pub fn thesis_decision(frame: &Frame) -> Decision {
 
 /// Largest pitch (radians) of the robot on uneven ground that the
 /// calibrated product takes for floor: what the "tilted" scenes draw (the
-/// others draw a tenth to a quarter of it). The product's tilt limits are
+/// others draw a normal pitch of a quarter of it, σ, and a roll of a third
+/// of [`TILT_ROLL`]). The product's tilt limits are
 /// the robot's specification, not a fit: a frame tilted further is an
 /// obstacle, which is safe.
 pub const TILT_PITCH: f32 = 0.02;
@@ -142,10 +143,11 @@ impl Product {
     /// measured once, by the product itself, on a clear level floor (the
     /// same rig and room, nothing on the floor, no tilt), and given to the
     /// steering as its prior, per column, with the band of the robot's tilt
-    /// limits ([`tilt_band`]); and the stripe set to the band `laserline calibrate
-    /// stripe` prints for that frame (the line's rows on the whole frame, 5 %
-    /// of the height either side), as docs/DEPLOY.md has the owner do: the
-    /// kernel's default 70–90 % cuts off the ends of a pipe's curved line.
+    /// limits ([`tilt_band`]); and the stripe set to the band `laserline
+    /// calibrate stripe` prints for that frame (the line's rows on the whole
+    /// frame, 5 % of the height either side), as docs/DEPLOY.md has the
+    /// owner do: the kernel's default 70–90 % cuts off the ends of a pipe's
+    /// curved line.
     /// Returns `None` when the calibration frame shows too little line,
     /// even after darkening a room too bright for it.
     pub fn calibrated_for_scene(scene: &Scene) -> Option<Product> {
