@@ -28,12 +28,6 @@ use libfuzzer_sys::fuzz_target;
 /// The app's detector capacities (`replay::AppDetector`).
 type AppDetector = Detector<4096, 2048, 4096, 1024>;
 
-#[derive(Parser, Debug)]
-struct Cli {
-    #[command(flatten)]
-    detect: DetectArgs,
-}
-
 /// `laserline replay` as far as `--config` sees it: the detector flags.
 #[derive(Parser, Debug)]
 struct Top {
@@ -110,7 +104,7 @@ fn command_line(data: &[u8]) {
         PixelFormat::Gray8
     };
     let rest = String::from_utf8_lossy(b.rest()).into_owned();
-    let mut argv = vec!["laserline".to_string()];
+    let mut argv: Vec<String> = Vec::new();
     for (i, tok) in rest.split('\0').enumerate() {
         if i % 2 == 0 {
             let k = tok.bytes().next().unwrap_or(0) as usize;
@@ -119,10 +113,10 @@ fn command_line(data: &[u8]) {
             argv.push(tok.to_string());
         }
     }
-    let Ok(cli) = Cli::try_parse_from(&argv) else {
+    let flags: Vec<&str> = argv.iter().map(String::as_str).collect();
+    let Ok(d) = options::parse_flags(&flags) else {
         return;
     };
-    let d = cli.detect;
     if d.validate().is_err() {
         assert!(
             d.config(w.max(1), h.max(1), format, None).is_err(),
@@ -249,9 +243,7 @@ fn image_bytes(data: &[u8]) {
         frame.stride() * frame.height as usize,
         "decoded size"
     );
-    let d = Cli::try_parse_from(["laserline", "--min-area", "1"])
-        .unwrap()
-        .detect;
+    let d = options::test_args(&["--min-area", "1"]);
     let cfg = match d.config(frame.width, frame.height, frame.format, None) {
         Ok(cfg) => cfg,
         Err(e) => {

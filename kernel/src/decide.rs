@@ -413,7 +413,7 @@ impl<const W: usize> Steering<W> {
     /// Calibrates on a frame of a clear floor: its usable line points on
     /// the floor line ([`reject_off_floor`]: not a red thing elsewhere in
     /// view) become the prior (see [`set_prior`](Self::set_prior)). A frame
-    /// whose points scatter about any floor line ([`floor_scatter`] above
+    /// whose points scatter about their own course ([`floor_scatter`] above
     /// [`MAX_SCATTER`]) is refused: a wrong prior is worse than none.
     pub fn calibrate(
         &mut self,
@@ -1286,8 +1286,8 @@ pub enum PriorError {
         /// Columns with a row.
         known: u16,
     },
-    /// The calibration frame's line points scatter about any floor line by
-    /// more than [`MAX_SCATTER`] of the height ([`floor_scatter`]).
+    /// The calibration frame's line points scatter about their own course
+    /// by more than [`MAX_SCATTER`] of the height ([`floor_scatter`]).
     Scattered {
         /// Their scatter, rows (rounded up).
         rows: u16,
@@ -1307,7 +1307,7 @@ impl core::fmt::Display for PriorError {
             ),
             PriorError::Scattered { rows } => write!(
                 f,
-                "floor: the line's points scatter by {rows} rows about any floor line: no clear \
+                "floor: the line's points scatter by {rows} rows about their course: no clear \
                  laser line (a room too bright for the laser, or the laser off?)"
             ),
         }
@@ -1759,9 +1759,6 @@ mod tests {
         assert_eq!(rows, [10.0; 8]);
     }
 
-    /// Calibrating past a red decal brighter than the line: the decal's
-    /// columns do not pull the prior off the floor (before, the running
-    /// median took a band wider than its window as the floor).
     /// A steering calibrated on frame `f` (threshold 100, no smoothing or
     /// ridge), and what the calibration said.
     fn calibrated_on(f: &[u8]) -> (Steering<W>, Result<(), PriorError>) {
@@ -1835,6 +1832,9 @@ mod tests {
     }
 
     #[test]
+    /// Calibrating past a red decal brighter than the line: the decal's
+    /// columns do not pull the prior off the floor (before, the running
+    /// median took a band wider than its window as the floor).
     fn calibration_ignores_a_red_thing_above_the_line() {
         let mut f = frame(|_| Some(40));
         for x in 70..110 {

@@ -269,8 +269,10 @@ impl DetectArgs {
         let (camera, laser, floor) = parse_rig(rig)?;
         // The row in the middle column, or the known one nearest to it.
         let mid = width as usize / 2;
-        let row = (0..floor_rows.len())
-            .filter_map(|x| floor_rows[x].map(|r| (x.abs_diff(mid), r)))
+        let row = floor_rows
+            .iter()
+            .enumerate()
+            .filter_map(|(x, r)| r.map(|r| (x.abs_diff(mid), r)))
             .min_by_key(|&(d, _)| d)
             .map(|(_, r)| r)
             .context("--floor: no floor row in any column")?;
@@ -399,10 +401,7 @@ pub fn test_args(flags: &[&str]) -> DetectArgs {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn args(extra: &[&str]) -> DetectArgs {
-        test_args(extra)
-    }
+    use test_args as args;
 
     #[test]
     fn the_floor_band_from_the_tilt_limits_of_the_build() {
