@@ -1255,10 +1255,22 @@ impl PriorBand {
     /// error (about the floor tolerance) must fit inside it.
     pub const MIN_FRACTION: f32 = 0.01;
 
-    /// [`from_tilt`](Self::from_tilt) for frames `width` × `height` of the
-    /// build `geometry` (its sensitivity to pitch, and the ends at half the
-    /// width over its focal length: square pixels), at least
+    /// The band for tilts up to `pitch` and `roll` (radians) of the build
+    /// `geometry`, for frames `width` × `height`, at least
     /// [`MIN_FRACTION`](Self::MIN_FRACTION) of the height.
+    ///
+    /// As [`from_tilt`](Self::from_tilt) (the ends at `u` = half the width
+    /// over the focal length, square pixels: the end columns pitched by `u
+    /// · roll` more than the middle), but on the geometry's own floor row
+    /// rather than its slope: the line moves faster one way than the other
+    /// (nearer floor, steeper rays), and at the ends the roll adds to a
+    /// pitch. So `middle` is the larger move of the floor row at `±pitch`,
+    /// `ends` the largest move of an end from the middle at any pitch
+    /// within `±pitch`. (A linear band was 1–2 rows short at the ends on
+    /// simulated builds at the full roll: scene 1/66 rolled 0.0297 rad,
+    /// its left end 14 rows from the middle, the linear band 12.1.) A
+    /// geometry whose sheet misses the floor at some tilt gives a band
+    /// that [`Steering::set_prior`] refuses.
     pub fn for_geometry(
         geometry: &FloorGeometry,
         width: u16,
@@ -1266,9 +1278,40 @@ impl PriorBand {
         pitch: f32,
         roll: f32,
     ) -> PriorBand {
-        let k = geometry.pitch_rows_per_radian().unwrap_or(f32::NAN);
-        let end_tan = width as f32 / 2.0 / geometry.focal_px;
-        PriorBand::from_tilt(k, pitch, roll, end_tan, Self::MIN_FRACTION * height as f32)
+        let min_rows = Self::MIN_FRACTION * height as f32;
+        let (p, u) = (libm::fabsf(pitch), width as f32 / 2.0 / geometry.focal_px);
+        let r = libm::fabsf(roll) * u;
+        let row = |d: f32| geometry.pitched_floor_row(d).unwrap_or(f32::NAN);
+        let r0 = row(0.0);
+        // A NaN anywhere makes the band NaN (`f32::max` would drop it).
+        let most = |a: f32, b: f32| {
+            if a.is_nan() || b.is_nan() {
+                f32::NAN
+            } else {
+                a.max(b)
+            }
+        };
+        let middle = most(libm::fabsf(row(p) - r0), libm::fabsf(row(-p) - r0));
+        let mut ends = 0.0f32;
+        // The move of an end is monotonic in the middle's pitch: the
+        // extremes and the level floor bound it.
+        for m in [-p, 0.0, p] {
+            let rm = row(m);
+            for e in [m - r, m + r] {
+                ends = most(ends, libm::fabsf(row(e) - rm));
+            }
+        }
+        let at_least = |rows: f32| {
+            if rows.is_finite() {
+                rows.max(min_rows)
+            } else {
+                f32::NAN
+            }
+        };
+        PriorBand {
+            middle: at_least(middle),
+            ends: at_least(ends),
+        }
     }
 }
 
@@ -1683,6 +1726,46 @@ mod tests {
         };
         assert_eq!(
             st.set_prior(W as u16, |_| Some(30.0), half),
+            Err(PriorError::Band)
+        );
+    }
+
+    #[test]
+    fn a_band_for_a_geometry_covers_every_tilt_within_the_limits() {
+        // Simulated scene 1/66's build: camera 142 mm over a laser at 57,
+        // the line 327 mm out at row 383 of 480, f = 530 px (62.2°).
+        let g = FloorGeometry::from_floor_row(142.4, 56.8, 326.6, 530.5, 240.0, 383.3).unwrap();
+        let (pitch, roll, u) = (0.02f32, 0.03f32, 320.0 / 530.5);
+        let b = PriorBand::for_geometry(&g, 640, 480, pitch, roll);
+        let row = |d: f32| g.pitched_floor_row(d).unwrap();
+        // Every pitch and roll within the limits, on a grid: the middle
+        // within `middle`, the end columns (pitched `u · roll` more or less)
+        // within `ends` of the middle.
+        let mut worst_end = 0.0f32;
+        for i in -10..=10 {
+            let p = pitch * i as f32 / 10.0;
+            assert!((row(p) - row(0.0)).abs() <= b.middle + 1e-3, "{p} {b:?}");
+            for j in -10..=10 {
+                let r = roll * j as f32 / 10.0;
+                let end = (row(p + u * r) - row(p)).abs();
+                assert!(end <= b.ends + 1e-3, "{p} {r}: {end} {b:?}");
+                worst_end = worst_end.max(end);
+            }
+        }
+        // Tight: the worst tilt on the grid reaches the band.
+        assert!(b.ends - worst_end < 1e-3, "{worst_end} {b:?}");
+        // The linear band falls short at the ends: the line moves faster
+        // when the sheet meets the floor nearer.
+        let k = g.pitch_rows_per_radian().unwrap();
+        let linear = PriorBand::from_tilt(k, pitch, roll, u, 4.8);
+        assert!(b.ends > linear.ends + 0.3, "{b:?} {linear:?}");
+        // A sheet that misses the floor within the limits: refused.
+        let grazing =
+            FloorGeometry::from_floor_row(142.4, 56.8, 3000.0, 530.5, 240.0, 250.0).unwrap();
+        let b = PriorBand::for_geometry(&grazing, 640, 480, 0.05, roll);
+        let mut st: Steering<W> = Steering::new(SteeringParams::default());
+        assert_eq!(
+            st.set_prior(W as u16, |_| Some(30.0), b),
             Err(PriorError::Band)
         );
     }

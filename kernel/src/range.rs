@@ -589,17 +589,21 @@ impl FloorGeometry {
     /// near the horizontal).
     pub fn pitch_rows_per_radian(&self) -> Option<f32> {
         const D: f32 = 1e-3;
-        let tilted = |d: f32| FloorGeometry {
+        let k = (self.pitched_floor_row(D)? - self.pitched_floor_row(-D)?) / (2.0 * D);
+        k.is_finite().then_some(k)
+    }
+
+    /// The floor row with the robot pitched nose-down by `d` radians more
+    /// (camera and laser together); `None` when the sheet would then miss
+    /// the floor.
+    pub fn pitched_floor_row(&self, d: f32) -> Option<f32> {
+        let tilted = FloorGeometry {
             pitch: self.pitch + d,
             camera_pitch: self.camera_pitch + d,
             ..*self
         };
-        let (down, up) = (tilted(D), tilted(-D));
-        if down.validate().is_err() || up.validate().is_err() {
-            return None;
-        }
-        let k = (down.floor_row()? - up.floor_row()?) / (2.0 * D);
-        k.is_finite().then_some(k)
+        tilted.validate().ok()?;
+        tilted.floor_row().filter(|r| r.is_finite())
     }
 
     /// Height above the floor of the surface that puts the line on `row`:

@@ -43,6 +43,12 @@ fn main() {
         }
     }
     if std::env::var("PRIOR").is_ok() {
+        let mid = p.prior_row(320).unwrap_or(f32::NAN);
+        println!(
+            "rig {:?}; band {:?}",
+            scene.rig,
+            laserline_tests::pipeline::tilt_band(&scene, mid)
+        );
         for x in (0..640u16).step_by(16) {
             let ct = &t.columns[x as usize];
             print!(
