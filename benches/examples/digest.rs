@@ -1,5 +1,5 @@
 //! Prints a digest of everything the kernel outputs for raw frames — frame
-//! summary, every blob, every column's line point, runner-up and segment
+//! summary, every blob, every column's line point, runner-up and peak
 //! count — under several configurations, so that a performance change can
 //! be checked bit for bit against the code before it:
 //!
@@ -75,7 +75,7 @@ fn main() {
                     }
                     let p = det.profile();
                     for x in 0..p.width() {
-                        write!(s, "{:?}{:?}{}", p.at(x), p.second(x), p.segments(x)).unwrap();
+                        write!(s, "{:?}{:?}{:?}", p.at(x), p.second(x), p.peak(x)).unwrap();
                     }
                     fnv(&mut hsh, &s);
                 }

@@ -148,7 +148,6 @@ pub struct Detector<
     /// without a ridge, row 0 holds the laser-off scores.
     ring: [[u8; W]; RING],
     runs: Vec<Run, R>,
-    peaks: [u8; W],
     hist: Histogram,
     threshold: u8,
     /// Threshold for the next frame, from this one's statistics.
@@ -182,7 +181,6 @@ impl<const W: usize, const R: usize, const L: usize, const B: usize, const RING:
             scores: [0; W],
             ring: [[0; W]; RING],
             runs: Vec::new(),
-            peaks: [0; W],
             hist: Histogram::new(),
             threshold: 0,
             next_auto: None,
@@ -223,7 +221,6 @@ impl<const W: usize, const R: usize, const L: usize, const B: usize, const RING:
             self.config.stripe.start,
             self.config.line_gap,
         );
-        self.peaks[..self.config.width as usize].fill(0);
         self.hist.clear();
         self.next_row = self.config.stripe.start;
         self.flags = FrameFlags::default();
@@ -232,7 +229,9 @@ impl<const W: usize, const R: usize, const L: usize, const B: usize, const RING:
 
     /// Primes the automatic threshold from a whole frame without labelling
     /// it: one extra pass over the stripe. Use it when frames are
-    /// independent (files) or on the first frame of a stream.
+    /// independent (files) or on the first frame of a stream. It takes the
+    /// columns' peaks in the line profile: the last frame's profile is gone
+    /// after it (its blobs stay).
     pub fn prime(&mut self, frame: &[u8], stride: usize) -> Result<(), FrameError> {
         self.check_frame(frame, stride)?;
         self.prime_inner(frame, None, stride)
@@ -244,9 +243,9 @@ impl<const W: usize, const R: usize, const L: usize, const B: usize, const RING:
         off: Option<&[u8]>,
         stride: usize,
     ) -> Result<(), FrameError> {
-        let w = self.width();
         self.hist.clear();
-        self.peaks[..w].fill(0);
+        let c = &self.config;
+        self.profile.reset(c.width, c.stripe.start, c.line_gap);
         for y in self.config.stripe.start..self.config.stripe.end {
             let at = y as usize * stride;
             self.feed(y, &frame[at..], off.map(|o| &o[at..]), false)?;
@@ -328,7 +327,7 @@ impl<const W: usize, const R: usize, const L: usize, const B: usize, const RING:
     }
 
     fn auto_from_stats(&self) -> u8 {
-        let med_peak = threshold::median_of(&self.peaks[..self.width()]);
+        let med_peak = threshold::median_of(self.profile.peaks());
         threshold::choose(&self.hist, med_peak, &self.auto)
     }
 
@@ -399,9 +398,7 @@ impl<const W: usize, const R: usize, const L: usize, const B: usize, const RING:
         if !label {
             // Priming: every row counts.
             self.hist.add_row(scores);
-            for (p, &s) in self.peaks[..w].iter_mut().zip(scores) {
-                *p = (*p).max(s);
-            }
+            self.profile.push_peaks(y, scores);
             return;
         }
         if runs::extract(scores, self.threshold, &mut self.runs).is_err() {
@@ -412,9 +409,7 @@ impl<const W: usize, const R: usize, const L: usize, const B: usize, const RING:
         // columns of every fourth row, the phase turning from one sampled
         // row to the next (`Histogram::add_quarter`).
         if auto {
-            for (p, &s) in self.peaks[..w].iter_mut().zip(scores) {
-                *p = (*p).max(s);
-            }
+            self.profile.push_peaks(y, scores);
             let dy = (y - self.config.stripe.start) as usize;
             if dy.is_multiple_of(4) {
                 self.hist.add_quarter(scores, dy / 4);

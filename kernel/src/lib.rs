@@ -94,6 +94,6 @@ pub use config::{Config, ConfigError, Span, Threshold};
 pub use decide::Decision;
 pub use detector::{Detector, FrameError, FrameFlags, FrameSummary};
 pub use label::{AreaFilter, Blob, Connectivity, Labeler};
-pub use line::{LinePoint, LineProfile};
+pub use line::{ColumnPeak, LinePoint, LineProfile};
 pub use pixel::{Channel, PixelFormat};
 pub use runs::Run;

@@ -24,11 +24,21 @@
 //! steering may find the line there, on the floor, under something
 //! brighter.
 //!
+//! Each column's *peak* is kept as well ([`LineProfile::peak`]): its highest
+//! score, laser or not, and the row of it. The automatic threshold takes
+//! the line's level from the peaks, and where a column has no segment at
+//! all the peak is where a line too faint for the threshold would be: on a
+//! red rug the ridge score keeps only what the laser adds over the red,
+//! less than over the floor, and a threshold set half-way to the line's
+//! usual level misses it. The steering takes such peaks for floor only
+//! where a whole gap of them lies along the floor line ([`crate::decide`]).
+//!
 //! Memory: 34 bytes per column (the open segment, the best one and the
-//! runner-up, packed). The sums are 32-bit: a segment's Σ w is at most
-//! 255 · [`MAX_ROWS`] (20 bits, kept under the peak in one word, so that
-//! "brighter, then stronger" is one compare), and Σ w · (y − top) at most
-//! 255 · `MAX_ROWS`² / 2 < 2³¹. [`Config::validate`](crate::Config::validate)
+//! runner-up, packed: 32; the peak and its row: 2). The sums are 32-bit: a
+//! segment's Σ w is at most 255 · [`MAX_ROWS`] (20 bits, kept under the
+//! peak in one word, so that "brighter, then stronger" is one compare), and
+//! Σ w · (y − top) at most 255 · `MAX_ROWS`² / 2 < 2³¹.
+//! [`Config::validate`](crate::Config::validate)
 //! bounds the stripe to `MAX_ROWS` rows; a profile fed directly ignores
 //! rows farther below its top. (With the old unbounded stripe the 32-bit
 //! sum overflowed at about 5800 rows: found by fuzzing.)
@@ -37,6 +47,9 @@ use crate::runs::Run;
 
 /// Rows below the stripe top a profile takes: the sums above fit 32 bits.
 pub const MAX_ROWS: u16 = 4096;
+
+/// A peak's row byte for "too far below the top to say".
+const NO_ROW: u8 = u8::MAX;
 
 /// Bits of a segment's key below the peak: Σ w.
 const W_BITS: u32 = 24;
@@ -55,6 +68,16 @@ pub struct LinePoint {
     pub thickness: u16,
     /// Highest score in the segment.
     pub peak: u8,
+}
+
+/// A column's highest score ([`LineProfile::peak`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct ColumnPeak {
+    /// The first row with the highest score, full-frame coordinates.
+    pub row: u16,
+    /// The score.
+    pub score: u8,
 }
 
 /// A finished segment: `key` = highest score << 24 | Σw, Σw·(y − top),
@@ -82,7 +105,7 @@ impl Seg {
     }
 }
 
-/// One column, packed to 2-byte alignment (34 bytes, not 36: a field is
+/// One column, packed to 2-byte alignment (32 bytes, not 36: a field is
 /// only ever read or written by value, never borrowed).
 #[derive(Clone, Copy, Default)]
 #[repr(C, packed(2))]
@@ -94,13 +117,12 @@ struct Column {
     last: u16,
     /// First row of the open segment (+1, like `last`).
     first: u16,
-    segments: u16,
     /// Best and second-best finished segments so far.
     best: Seg,
     second: Seg,
 }
 
-const _: () = assert!(core::mem::size_of::<Column>() == 34);
+const _: () = assert!(core::mem::size_of::<Column>() == 32);
 
 impl Column {
     const EMPTY: Column = Column {
@@ -108,7 +130,6 @@ impl Column {
         wy: 0,
         last: 0,
         first: 0,
-        segments: 0,
         best: Seg::NONE,
         second: Seg::NONE,
     };
@@ -138,6 +159,10 @@ impl Column {
 /// Per-column line positions for frames up to `W` pixels wide.
 pub struct LineProfile<const W: usize> {
     cols: [Column; W],
+    /// Per column, the highest score of any pixel, and its row (see
+    /// [`push_peaks`](Self::push_peaks)).
+    peak: [u8; W],
+    peak_row: [u8; W],
     width: u16,
     top: u16,
     gap: u16,
@@ -150,6 +175,8 @@ impl<const W: usize> LineProfile<W> {
         const { assert!(W > 0 && W <= u16::MAX as usize, "W must be in 1..=65535") };
         LineProfile {
             cols: [Column::EMPTY; W],
+            peak: [0; W],
+            peak_row: [0; W],
             width: 0,
             top: 0,
             gap: 0,
@@ -167,6 +194,8 @@ impl<const W: usize> LineProfile<W> {
         for c in &mut self.cols[..self.width as usize] {
             *c = Column::EMPTY;
         }
+        self.peak[..self.width as usize].fill(0);
+        self.peak_row[..self.width as usize].fill(0);
     }
 
     /// Adds the laser pixels of row `y`: `runs` over `scores`, each weighted
@@ -194,7 +223,6 @@ impl<const W: usize> LineProfile<W> {
                     if last > 0 {
                         c.close();
                     }
-                    c.segments = c.segments.saturating_add(1);
                     c.first = stamp;
                 }
                 let wgt = v.saturating_sub(threshold) as u32;
@@ -206,6 +234,55 @@ impl<const W: usize> LineProfile<W> {
                 c.last = stamp;
             }
         }
+    }
+
+    /// Takes every score of row `y` (laser or not) into each column's
+    /// peak: the highest score and the first row that has it. The row is
+    /// kept in a byte: a peak 254 or more rows below the top has none. A
+    /// row above the top or [`MAX_ROWS`] or more below it is ignored.
+    ///
+    /// The detector feeds it on every stripe row when its threshold is
+    /// automatic: the peaks are the threshold's line level (their median),
+    /// and where a column has no laser segment at all, its peak is the
+    /// best guess of a line too faint for the threshold, which the steering
+    /// may find on the floor ([`crate::decide`]).
+    pub fn push_peaks(&mut self, y: u16, scores: &[u8]) {
+        let dy = y.wrapping_sub(self.top);
+        if dy >= MAX_ROWS {
+            return;
+        }
+        // Row + 1, 0 for none, NO_ROW for too far down: bytes like the
+        // peaks, so that the update is three vector operations per 16
+        // columns (16-bit rows beside 8-bit peaks did not vectorise: the
+        // plain pipeline took 40 % longer).
+        let stamp = (dy + 1).min(NO_ROW as u16) as u8;
+        let w = (self.width as usize).min(scores.len());
+        let (peaks, rows) = (&mut self.peak[..w], &mut self.peak_row[..w]);
+        for ((p, r), &s) in peaks.iter_mut().zip(rows.iter_mut()).zip(&scores[..w]) {
+            let up = s > *p;
+            *p = (*p).max(s);
+            *r = if up { stamp } else { *r };
+        }
+    }
+
+    /// The peak of column `x` ([`push_peaks`](Self::push_peaks)): its first
+    /// row (full-frame) and score; `None` when no row scored above 0, or
+    /// the peak lies 254 or more rows below the top, or peaks were not
+    /// taken, or `x` is beyond the width.
+    pub fn peak(&self, x: u16) -> Option<ColumnPeak> {
+        if x >= self.width {
+            return None;
+        }
+        let r = self.peak_row[x as usize];
+        (r > 0 && r < NO_ROW).then(|| ColumnPeak {
+            row: self.top.wrapping_add(r as u16 - 1),
+            score: self.peak[x as usize],
+        })
+    }
+
+    /// Every column's peak score (0 when peaks were not taken).
+    pub fn peaks(&self) -> &[u8] {
+        &self.peak[..self.width as usize]
     }
 
     /// Closes every open segment. Called once at the end of the frame.
@@ -251,14 +328,6 @@ impl<const W: usize> LineProfile<W> {
         })
     }
 
-    /// Number of separate vertical laser segments seen in column `x`.
-    pub fn segments(&self, x: u16) -> u16 {
-        self.cols
-            .get(x as usize)
-            .filter(|_| x < self.width)
-            .map_or(0, |c| c.segments)
-    }
-
     /// The columns `0..width` with their line points.
     pub fn iter(&self) -> impl Iterator<Item = (u16, Option<LinePoint>)> + '_ {
         (0..self.width).map(move |x| (x, self.at(x)))
@@ -274,6 +343,7 @@ impl<const W: usize> Default for LineProfile<W> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    extern crate std;
 
     fn run(s: u16, e: u16) -> Run {
         Run { start: s, end: e }
@@ -294,13 +364,13 @@ mod tests {
         edges(&mut p);
         let pt = p.at(0).unwrap();
         assert!((pt.row - 14.0).abs() < 1e-6, "{pt:?}");
-        assert_eq!((pt.thickness, p.segments(0)), (9, 1));
+        assert_eq!((pt.thickness, p.second(0)), (9, None));
         // A gap of 4 rows does not bridge a hole of 5: two segments, the
         // first (equal strength) kept.
         p.reset(1, 0, 4);
         edges(&mut p);
-        assert_eq!(p.segments(0), 2);
         assert!((p.at(0).unwrap().row - 10.5).abs() < 1e-6);
+        assert!((p.second(0).unwrap().row - 17.5).abs() < 1e-6);
     }
 
     #[test]
@@ -330,7 +400,8 @@ mod tests {
         p.finish();
         let pt = p.at(0).unwrap();
         assert!((pt.row - 6.0).abs() < 1e-6);
-        assert_eq!(p.segments(0), 3);
+        // The runner-up is the brighter of the other two.
+        assert!((p.second(0).unwrap().row - 12.0).abs() < 1e-6);
     }
 
     /// A saturated column as tall as a profile takes: Σ w·dy stays below
@@ -354,6 +425,82 @@ mod tests {
         p.push_row(99, &[255], &[run(0, 1)], 0);
         p.finish();
         assert_eq!(p.at(0), None);
+    }
+
+    /// The peak of each column as a plain scan finds it: the highest
+    /// score and the first row with it, if within 254 rows of the top.
+    fn naive_peak(col: &[u8], top: u16) -> Option<ColumnPeak> {
+        let max = *col.iter().max()?;
+        let first = col.iter().position(|&v| v == max)?;
+        (max > 0 && first < 254).then_some(ColumnPeak {
+            row: top + first as u16,
+            score: max,
+        })
+    }
+
+    #[test]
+    fn peaks_take_every_score_and_the_first_row_of_the_highest() {
+        let mut p: LineProfile<4> = LineProfile::new();
+        p.reset(4, 100, 0);
+        // Column 0: a flat top (102..=104), its first row; column 1: one
+        // peak; column 2: the same score again later; column 3: nothing.
+        let rows: [[u8; 4]; 7] = [
+            [10, 0, 50, 0],
+            [60, 5, 0, 0],
+            [90, 9, 50, 0],
+            [90, 30, 0, 0],
+            [90, 7, 0, 0],
+            [40, 2, 50, 0],
+            [90, 0, 0, 0],
+        ];
+        for (i, r) in rows.iter().enumerate() {
+            p.push_peaks(100 + i as u16, r);
+        }
+        let at = |x| p.peak(x).map(|k| (k.row, k.score));
+        assert_eq!(at(0), Some((102, 90)));
+        assert_eq!(at(1), Some((103, 30)));
+        assert_eq!(at(2), Some((100, 50)));
+        assert_eq!(at(3), None);
+        assert_eq!(at(4), None);
+        assert_eq!(p.peaks(), &[90, 30, 50, 0]);
+        // Outside the stripe's reach: ignored.
+        p.push_peaks(99, &[255; 4]);
+        p.push_peaks(100 + MAX_ROWS, &[255; 4]);
+        assert_eq!(p.peaks(), &[90, 30, 50, 0]);
+        // A new frame forgets them.
+        p.reset(4, 100, 0);
+        assert_eq!((p.peak(0), p.peaks()), (None, &[0u8; 4][..]));
+        // Far down a tall stripe: the score counts, the row is not kept.
+        p.push_peaks(100 + 300, &[9; 4]);
+        assert_eq!((p.peak(0), p.peaks()), (None, &[9u8; 4][..]));
+    }
+
+    proptest::proptest! {
+        /// The branch-free update equals a plain scan of each column,
+        /// whatever the scores (ties, zeros, stripes taller than a byte).
+        #[test]
+        fn peaks_equal_a_plain_scan(
+            cols in proptest::collection::vec(
+                proptest::collection::vec(
+                    proptest::prop_oneof![0u8..3, proptest::strategy::Just(200u8), proptest::num::u8::ANY],
+                    300,
+                ),
+                1..9,
+            ),
+            top in 0u16..5000,
+        ) {
+            let w = cols.len();
+            let mut p: LineProfile<8> = LineProfile::new();
+            p.reset(w as u16, top, 0);
+            for dy in 0..300u16 {
+                let row: std::vec::Vec<u8> = cols.iter().map(|c| c[dy as usize]).collect();
+                p.push_peaks(top + dy, &row);
+            }
+            for (x, c) in cols.iter().enumerate() {
+                proptest::prop_assert_eq!(p.peak(x as u16), naive_peak(c, top));
+                proptest::prop_assert_eq!(p.peaks()[x], *c.iter().max().unwrap());
+            }
+        }
     }
 
     /// The packed key orders segments as "brighter, then stronger".

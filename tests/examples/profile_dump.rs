@@ -19,6 +19,6 @@ fn main() {
     );
     for x in (0..640).step_by(20) {
         let p = d.profile().at(x);
-        println!("{x}: {:?} segs {}", p, d.profile().segments(x));
+        println!("{x}: {:?} peak {:?}", p, d.profile().peak(x));
     }
 }
