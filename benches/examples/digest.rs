@@ -1,6 +1,6 @@
 //! Prints a digest of everything the kernel outputs for raw frames — frame
-//! summary, every blob, every column's line point, runner-up and peak
-//! count — under several configurations, so that a performance change can
+//! summary, every blob, every column's line point, runner-up and peak —
+//! under several configurations, so that a performance change can
 //! be checked bit for bit against the code before it:
 //!
 //! ```text

@@ -246,7 +246,7 @@ impl Default for Hysteresis {
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct SteeringParams {
     /// A column is floor when its line is within this many rows of the floor
-    /// line. `None`: 1 % of the frame height, at least 3 rows.
+    /// line. `None`: 0.7 % of the frame height, at least 2 rows.
     pub floor_tolerance: Option<f32>,
     /// Non-floor stretches narrower than this fraction of the width are
     /// ignored (a missed pixel, a speck of dust).
@@ -272,6 +272,11 @@ pub struct SteeringParams {
     pub nearer_is_up: bool,
     /// Hysteresis for sequences; `None` for independent frames.
     pub hysteresis: Option<Hysteresis>,
+    /// Whether a gap with no laser segment at all is floor when the
+    /// columns' peaks ([`LineProfile::peak`]) lie along the floor line: a
+    /// line too faint for the threshold, as on a red rug (see
+    /// [`Steering`], step 4). Default `true`.
+    pub faint_floor: bool,
 }
 
 impl Default for SteeringParams {
@@ -285,6 +290,7 @@ impl Default for SteeringParams {
             max_bow: 0.03,
             nearer_is_up: true,
             hysteresis: None,
+            faint_floor: true,
         }
     }
 }
@@ -295,6 +301,9 @@ enum Class {
     Near,
     Far,
     Missing,
+    /// No segment, but the column's peak is on the floor line, above half
+    /// the threshold.
+    Faint,
 }
 
 /// The product's steering rule.
@@ -318,6 +327,14 @@ enum Class {
 ///    with the column's runner-up segment on it, at least half as bright),
 ///    obstacle (nearer), hole (farther) or missing (hole: never driven into).
 /// 4. **Gaps** are stretches of non-floor columns wider than `min_gap`.
+///    A stretch with no laser segment at all is floor when at least three
+///    quarters of its columns have their peak score (above half the
+///    threshold) within the tolerance of the floor line, at a mean distance
+///    from it of at most 0.4 tolerances: the line is there, too faint for
+///    the threshold (on a red rug the ridge score keeps only what the laser
+///    adds over the red). Noise peaks that fall within the tolerance are
+///    spread across it, half a tolerance away on average; a dark box or a
+///    hole shows noise at the floor row, or the laser elsewhere.
 /// 5. **The corridor** is blocked when its gap columns exceed the tolerance.
 ///    Gaps outside the corridor never make it turn. When blocked, the robot
 ///    turns to the side (left or right of the corridor's centre) with
@@ -618,6 +635,16 @@ impl<const W: usize> Steering<W> {
                     }
                 }
             }
+            // No segment at all: the column's peak may be a faint line.
+            if p.faint_floor && c == Class::Missing && profile.at(x).is_none() {
+                let on_floor = profile.peak(x).is_some_and(|pk| {
+                    2 * pk.score as u32 > summary.threshold as u32
+                        && libm::fabsf(pk.row as f32 - fr) <= tol
+                });
+                if on_floor {
+                    c = Class::Faint;
+                }
+            }
             if c == Class::Floor {
                 floor_cols += 1;
             }
@@ -641,10 +668,17 @@ impl<const W: usize> Steering<W> {
             }
             let start = x;
             let (mut near, mut seen, mut sum_row) = (0u16, 0u16, 0.0f32);
+            let mut faint = 0u16;
+            let mut faint_dev = 0.0f32;
             while x < width && self.class[x as usize] != Class::Floor {
                 match self.class[x as usize] {
                     Class::Near => near += 1,
-                    Class::Missing => {}
+                    Class::Faint => {
+                        faint += 1;
+                        if let Some(pk) = profile.peak(x) {
+                            faint_dev += libm::fabsf(pk.row as f32 - floor_rows[x as usize]);
+                        }
+                    }
                     _ => {}
                 }
                 if let Some(r) = usable(x) {
@@ -653,8 +687,12 @@ impl<const W: usize> Steering<W> {
                 }
                 x += 1;
             }
-            if x - start < min_gap {
-                // A speck: count it as floor on its side.
+            let faint_floor = near == 0
+                && faint as f32 >= FAINT_SHARE * (x - start) as f32
+                && faint_dev <= FAINT_SPREAD * tol * faint as f32;
+            if x - start < min_gap || faint_floor {
+                // A speck, or a faint line on the floor: count it as
+                // floor on its side.
                 for c in start..x {
                     if c < centre {
                         free_l += 1;
@@ -713,6 +751,17 @@ impl<const W: usize> Steering<W> {
         }
     }
 }
+
+/// Share of a gap's columns whose peaks must lie on the floor line for the
+/// gap to be a faint stretch of it ([`SteeringParams::faint_floor`]).
+const FAINT_SHARE: f32 = 0.75;
+
+/// Largest mean distance of those peaks from the floor line, in floor
+/// tolerances. Noise that lands within the tolerance averages 0.5; over the
+/// 1800 simulated scenes of seeds 1–3 this bound took 1193 columns for
+/// floor, all truly floor, where 0.5 took 1340 and 33 of a hole's or an
+/// obstacle's.
+const FAINT_SPREAD: f32 = 0.4;
 
 /// Rows by which a band must exceed twice a runner-up's thickness for the
 /// runner-up to be the line under it (see [`continues`]).
@@ -1586,6 +1635,89 @@ mod tests {
         let mut d: Detector<W, 100, 200, 64> = Detector::new(c).unwrap();
         let s = d.process_frame(f, W, false).unwrap();
         steering.decide(d.profile(), &s, &c)
+    }
+
+    /// As [`raw_verdict`], with the automatic threshold primed from `f`.
+    fn auto_verdict(f: &[u8], steering: &mut Steering<W>) -> Verdict {
+        let mut c = Config::new(W as u16, H as u16, PixelFormat::Gray8);
+        c.stripe = Span::new(0, H as u16);
+        c.corridor = Span::new(60, 140);
+        c.threshold = Threshold::Auto;
+        c.smooth = 1;
+        c.ridge = 0;
+        let mut d: Detector<W, 100, 200, 64> = Detector::new(c).unwrap();
+        let s = d.process_frame(f, W, true).unwrap();
+        steering.decide(d.profile(), &s, &c)
+    }
+
+    /// A grey frame (20) with a peaked line: `line(x)` gives the row and
+    /// the peak of column x (the rows either side score three quarters of
+    /// it), or `None` for no laser there.
+    fn peaked(line: impl Fn(usize) -> Option<(usize, u8)>) -> std::vec::Vec<u8> {
+        let mut f = std::vec![20u8; W * H];
+        for x in 0..W {
+            if let Some((r, peak)) = line(x) {
+                let flank = (peak as u32 * 3 / 4) as u8;
+                f[(r - 1) * W + x] = flank;
+                f[r * W + x] = peak;
+                f[(r + 1) * W + x] = flank;
+            }
+        }
+        f
+    }
+
+    #[test]
+    fn a_line_too_faint_for_the_threshold_is_floor_along_the_floor_line() {
+        // The line scores 200 (threshold 110: half-way from the floor's 20);
+        // on a red rug over 80..120 the laser adds only 80.
+        let rug = |row: usize, peak: u8| {
+            peaked(move |x| {
+                Some(if (80..120).contains(&x) {
+                    (row, peak)
+                } else {
+                    (40, 200)
+                })
+            })
+        };
+        let st = |faint_floor| {
+            Steering::new(SteeringParams {
+                faint_floor,
+                ..SteeringParams::default()
+            })
+        };
+        let f = rug(40, 80);
+        let v = auto_verdict(&f, &mut st(true));
+        assert_eq!(v.decision, Decision::Forward, "{v:?}");
+        // No line segment there: without the rule, a hole in the corridor.
+        let v = auto_verdict(&f, &mut st(false));
+        assert!(v.corridor_blocked, "{v:?}");
+        // Off the floor line, or not above half the threshold: not floor.
+        for f in [rug(20, 80), rug(40, 50)] {
+            let v = auto_verdict(&f, &mut st(true));
+            assert!(v.corridor_blocked, "{v:?}");
+        }
+        // Peaks within the tolerance (2 rows) but spread across it, as
+        // noise is: not a line.
+        let f = peaked(|x| match x {
+            80..120 => Some((if x % 8 < 4 { 38 } else { 42 }, 80)),
+            _ => Some((40, 200)),
+        });
+        let v = auto_verdict(&f, &mut st(true));
+        assert!(v.corridor_blocked, "{v:?}");
+        // Beside a box (the line nearer over 110..120): the box's gap is
+        // not taken for floor, faint peaks or not (three quarters of it).
+        let f = peaked(|x| match x {
+            80..110 => Some((40, 80)),
+            110..120 => Some((20, 200)),
+            _ => Some((40, 200)),
+        });
+        let v = auto_verdict(&f, &mut st(true));
+        assert!(v.corridor_blocked, "{v:?}");
+        assert_eq!(
+            v.gaps.first().map(|g| (g.left, g.right)),
+            Some((80, 120)),
+            "{v:?}"
+        );
     }
 
     /// A line at row `on` over the columns `span`, at `off` elsewhere.

@@ -151,12 +151,18 @@ impl Product {
     /// Returns `None` when the calibration frame shows too little line,
     /// even after darkening a room too bright for it.
     pub fn calibrated_for_scene(scene: &Scene) -> Option<Product> {
+        Product::calibrated_with(scene, Product::for_scene(scene).params)
+    }
+
+    /// As [`calibrated_for_scene`](Self::calibrated_for_scene), with
+    /// steering `params`.
+    pub fn calibrated_with(scene: &Scene, params: SteeringParams) -> Option<Product> {
         let mut cal = scene.clone();
         cal.world = cal.world.floor_only();
         cal.rig.roll = 0.0;
         cal.rig.pitch = 0.0;
         let mut frame = crate::sim::render(&cal);
-        let mut p = Product::for_scene(scene);
+        let mut p = Product::new(params, Product::for_scene(scene).corridor);
         // As `calibrate stripe` does: the floor line found on the whole
         // frame (that is the prior), and the band it prints (the line's
         // rows, 2nd to 98th percentile, 5 % of the height either side) as
