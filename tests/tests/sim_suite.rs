@@ -9,22 +9,28 @@
 //! false turn ≤ 3 % of clear scenes, direction right in ≥ 95 % of blocked
 //! scenes with a clearly freer side. They are printed with the table, met
 //! or not. What is asserted is a floor under today's measurement (seed 1,
-//! 500 scenes: calibrated false forward 0.7 % (2/306), false turn 3.6 %
-//! (7/194), direction 95.3 % (164/172), and stop where neither side is
-//! clearly freer 89.6 % (120/134): the issue sets no target for it, but
+//! 500 scenes: calibrated false forward 0.7 % (2/306), false turn 2.1 %
+//! (4/194), direction 95.3 % (164/172), and stop where neither side is
+//! clearly freer 90.3 % (121/134): the issue sets no target for it, but
 //! without it direction could be bought by turning whenever blocked), so
 //! that no change makes it worse unnoticed, and that ours beats the thesis
 //! on the same scenes on the issue's three counts (the thesis never
-//! stops). The floor band from the robot's tilt limits in rows of its build
+//! stops). The false-turn floor is the issue's own target. The floor band
+//! from the robot's tilt limits in rows of its build
 //! (`pipeline::tilt_band`) brought these from 2.3 %, 4.1 %, 94.8 % and
-//! 84.3 % with a fixed band of 4 % of the height; with that band the
-//! false-forward floor fails. The misses that remain are listed; most are
-//! obstacles that move the line by about the tolerance (a box face a row or
-//! two off the floor line), walls as wide as the view within the tilt a
-//! pitched floor may have, and, in a bright room, a faint line lost in
-//! noise, decals that hide it or red things that outshine it. Seed 1 is the
-//! seed the rule was developed on; other seeds score worse (see the
-//! accuracy binary with `--seed`), which is why the floors have margin.
+//! 84.3 % with a fixed band of 4 % of the height (with that band the
+//! false-forward floor fails); that band taken from the geometry's floor
+//! row rather than its slope, and a line too faint for the threshold taken
+//! for floor where its peaks follow the floor line
+//! (`SteeringParams::faint_floor`), from 3.6 % false turns to 2.1 % (without
+//! the faint line, 3.1 %: the false-turn floor fails). The misses that remain are listed;
+//! most are obstacles that move the line by about the tolerance (a box face
+//! a row or two off the floor line), walls as wide as the view within the
+//! tilt a pitched floor may have, and, in a bright room, a faint line lost
+//! in noise, decals that hide it or red things that outshine it. Seed 1 is
+//! the seed the rule was developed on; other seeds score worse (see the
+//! accuracy binary with `--seed`), which is why the other floors have
+//! margin.
 //!
 //! `cargo test -p laserline-tests --test sim_suite -- --nocapture` prints the
 //! table; `cargo run --release -p laserline-tests --bin accuracy --
@@ -38,7 +44,7 @@ const SCENES: u64 = 500;
 
 /// Regression floors for the calibrated product (see the module docs).
 const MAX_FALSE_FORWARD: f64 = 0.015;
-const MAX_FALSE_TURN: f64 = 0.04;
+const MAX_FALSE_TURN: f64 = 0.03;
 const MIN_DIRECTION: f64 = 0.93;
 const MIN_STOP: f64 = 0.85;
 
