@@ -275,7 +275,9 @@ pub struct SteeringParams {
     /// Whether a gap with no laser segment at all is floor when the
     /// columns' peaks ([`LineProfile::peak`]) lie along the floor line: a
     /// line too faint for the threshold, as on a red rug (see
-    /// [`Steering`], step 4). Default `true`.
+    /// [`Steering`], step 4). The detector takes the peaks with the
+    /// automatic threshold only: with a fixed one this does nothing.
+    /// Default `true`.
     pub faint_floor: bool,
 }
 
@@ -325,7 +327,8 @@ enum Class {
 ///    to the calibration (the floor around a hole).
 /// 3. **Columns** are floor (within the tolerance of the floor line, or
 ///    with the column's runner-up segment on it, at least half as bright),
-///    obstacle (nearer), hole (farther) or missing (hole: never driven into).
+///    obstacle (nearer), hole (farther) or missing (a hole, never driven
+///    into, unless step 4 finds a faint line there).
 /// 4. **Gaps** are stretches of non-floor columns wider than `min_gap`.
 ///    A stretch with no laser segment at all is floor when at least three
 ///    quarters of its columns have their peak score (above half the

@@ -252,9 +252,8 @@ impl<const W: usize> LineProfile<W> {
             return;
         }
         // Row + 1, 0 for none, NO_ROW for too far down: bytes like the
-        // peaks, so that the update is three vector operations per 16
-        // columns (16-bit rows beside 8-bit peaks did not vectorise: the
-        // plain pipeline took 40 % longer).
+        // peaks, so that the update vectorises (16-bit rows beside 8-bit
+        // peaks did not: the plain pipeline took about 40 % longer).
         let stamp = (dy + 1).min(NO_ROW as u16) as u8;
         let w = (self.width as usize).min(scores.len());
         let (peaks, rows) = (&mut self.peak[..w], &mut self.peak_row[..w]);

@@ -423,17 +423,13 @@ mod tests {
             args(&v).floor_band(&rows, 640, 480).unwrap()
         };
         let b = band("1.15:1.72");
-        // Twice the tilt, twice the band (above the floor of 1 % of the
-        // height); the ends from the roll alone.
+        // Twice the tilt, about twice the band (above the floor of 1 % of
+        // the height), a little more: the line moves faster as the sheet
+        // meets the floor nearer. The ends from the roll alone.
         let b2 = band("2.3:3.44");
-        assert!(
-            (b2.middle - 2.0 * b.middle).abs() < 1e-3 * b.middle,
-            "{b:?} {b2:?}"
-        );
-        assert!(
-            (b2.ends - 2.0 * b.ends).abs() < 1e-3 * b.ends,
-            "{b:?} {b2:?}"
-        );
+        let twice = |one: f32, two: f32| two >= 2.0 * one - 1e-3 && two < 2.1 * one;
+        assert!(twice(b.middle, b2.middle), "{b:?} {b2:?}");
+        assert!(twice(b.ends, b2.ends), "{b:?} {b2:?}");
         assert!(b.middle > 4.8 && b.ends > 4.8, "{b:?}");
         let b3 = band("1.15:3.44");
         assert!(
