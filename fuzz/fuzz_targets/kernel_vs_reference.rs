@@ -193,9 +193,10 @@ fn check_frame<const R: usize, const L: usize, const B: usize>(
 
     // The line profile comes from the same runs: exact.
     let mut cols = 0u16;
+    let auto = matches!(c.threshold, Threshold::Auto);
     for x in 0..w {
         let col: Vec<u8> = scores.iter().map(|r| r[x]).collect();
-        let (want, segs) = reference_column(&col, t, top, c.line_gap);
+        let want = reference_column(&col, t, top, c.line_gap);
         let got = det.profile().at(x as u16);
         match (want, got) {
             (None, None) => {}
@@ -212,11 +213,10 @@ fn check_frame<const R: usize, const L: usize, const B: usize>(
             }
             (a, b) => panic!("column {x}: reference {a:?}, kernel {b:?}"),
         }
-        assert_eq!(
-            det.profile().segments(x as u16),
-            segs,
-            "column {x} segments"
-        );
+        // The peaks are taken with the automatic threshold only.
+        let peak = det.profile().peak(x as u16).map(|k| (k.row, k.score));
+        let want_peak = auto.then(|| reference_peak(&col, top)).flatten();
+        assert_eq!(peak, want_peak, "column {x} peak");
     }
     assert_eq!(s.line_columns, cols, "line columns");
 

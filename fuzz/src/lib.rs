@@ -204,14 +204,13 @@ pub fn runs_in(row: &[bool]) -> usize {
 /// The line profile of one column as DESIGN.md §3 and the `line` module
 /// describe it: the vertical segment of laser pixels (bridging up to `gap`
 /// rows) with the highest score, then the largest total excess score (the
-/// first one on ties), its weighted centroid row, total and thickness;
-/// plus the number of segments.
+/// first one on ties), its weighted centroid row, total and thickness.
 pub fn reference_column(
     scores: &[u8],
     threshold: u8,
     top: u16,
     gap: u16,
-) -> (Option<(f32, u64, u16)>, u16) {
+) -> Option<(f32, u64, u16)> {
     // u64: the sums of a tall stripe do not fit 32 bits. A segment goes on
     // across at most `gap` rows without laser; its thickness is the span
     // from its first to its last laser row. The kept segment is the one
@@ -240,20 +239,26 @@ pub fn reference_column(
     if let Some((first, last)) = open {
         segs.push((peak, w, wy, (last - first + 1) as u16));
     }
-    let segments = segs.len().min(u16::MAX as usize) as u16;
     let mut best: Option<(u8, u64, u64, u16)> = None;
     for s in segs {
         if best.is_none_or(|b| s.0 > b.0 || (s.0 == b.0 && s.1 > b.1)) {
             best = Some(s);
         }
     }
-    let Some((_, best_w, best_wy, best_rows)) = best else {
-        return (None, segments);
-    };
+    let (_, best_w, best_wy, best_rows) = best?;
     let rel = if best_w == 0 {
         0.0
     } else {
         best_wy as f32 / best_w as f32
     };
-    (Some((top as f32 + rel, best_w, best_rows)), segments)
+    Some((top as f32 + rel, best_w, best_rows))
+}
+
+/// A column's peak as `LineProfile::peak` describes it: the highest score
+/// (none when it is 0) and the first row with it, when that row is within
+/// 254 rows of the top.
+pub fn reference_peak(scores: &[u8], top: u16) -> Option<(u16, u8)> {
+    let max = *scores.iter().max()?;
+    let first = scores.iter().position(|&v| v == max)?;
+    (max > 0 && first < 254).then_some((top + first as u16, max))
 }
