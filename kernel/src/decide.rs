@@ -1248,8 +1248,9 @@ fn fill_gaps(rows: &mut [f32]) {
 /// really pitches. A roll turns the line about the middle, which no
 /// frontal surface does. Both scale with how far the line moves per radian
 /// of tilt, which depends on the build (camera and laser heights, where the
-/// laser meets the floor): [`PriorBand::from_tilt`] turns tilt limits in
-/// radians into rows for one build.
+/// laser meets the floor): [`PriorBand::for_geometry`] turns tilt limits
+/// in radians into rows for one build ([`PriorBand::from_tilt`] does it
+/// from a measured rows-per-radian, to first order).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct PriorBand {

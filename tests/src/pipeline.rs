@@ -131,12 +131,7 @@ impl Product {
     /// sees obstacles lower in the image, below it higher). Independent
     /// frames: no hysteresis.
     pub fn for_scene(scene: &Scene) -> Product {
-        let params = SteeringParams {
-            nearer_is_up: scene.rig.camera_height < scene.rig.laser_height,
-            hysteresis: None,
-            ..SteeringParams::default()
-        };
-        Product::new(params, (scene.corridor.0 as f32, scene.corridor.1 as f32))
+        Product::new(scene_params(scene), scene_corridor(scene))
     }
 
     /// As [`for_scene`](Self::for_scene), calibrated: the robot's floor is
@@ -151,7 +146,7 @@ impl Product {
     /// Returns `None` when the calibration frame shows too little line,
     /// even after darkening a room too bright for it.
     pub fn calibrated_for_scene(scene: &Scene) -> Option<Product> {
-        Product::calibrated_with(scene, Product::for_scene(scene).params)
+        Product::calibrated_with(scene, scene_params(scene))
     }
 
     /// As [`calibrated_for_scene`](Self::calibrated_for_scene), with
@@ -162,7 +157,7 @@ impl Product {
         cal.rig.roll = 0.0;
         cal.rig.pitch = 0.0;
         let mut frame = crate::sim::render(&cal);
-        let mut p = Product::new(params, Product::for_scene(scene).corridor);
+        let mut p = Product::new(params, scene_corridor(scene));
         // As `calibrate stripe` does: the floor line found on the whole
         // frame (that is the prior), and the band it prints (the line's
         // rows, 2nd to 98th percentile, 5 % of the height either side) as
@@ -229,6 +224,20 @@ impl Product {
         }
         Some(c)
     }
+}
+
+/// The steering parameters of `scene`'s robot ([`Product::for_scene`]).
+fn scene_params(scene: &Scene) -> SteeringParams {
+    SteeringParams {
+        nearer_is_up: scene.rig.camera_height < scene.rig.laser_height,
+        hysteresis: None,
+        ..SteeringParams::default()
+    }
+}
+
+/// The corridor `scene`'s robot body covers, as fractions of the width.
+fn scene_corridor(scene: &Scene) -> (f32, f32) {
+    (scene.corridor.0 as f32, scene.corridor.1 as f32)
 }
 
 fn fault() -> Verdict {
