@@ -15,17 +15,20 @@
 #
 # The aarch64 build uses the unoptimised `aarch64-ci` profile (Cargo.toml):
 # a cold build takes one to two minutes instead of seven, and the results
-# must not depend on optimisation anyway. Under qemu an unoptimised JPEG
+# must not depend on optimisation anyway. The native side is the release
+# build, which ci/test.sh has already built for the OpenCV oracle (a
+# separate native dev build cost CI 80 s), so the comparison also checks
+# that optimisation changes nothing. Under qemu an unoptimised JPEG
 # decode costs about half a second per 640x480 frame, hence six of them.
 #
 # Usage: ci/extra.d/aarch64-replay.sh [FRAMES_DIR_OR_FILES...]
 #   PROFILE=release ci/extra.d/aarch64-replay.sh    to compare optimised builds
+#   NATIVE_PROFILE=dev ...                          native side unoptimised
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 
 PROFILE=${PROFILE:-aarch64-ci}
-NATIVE_PROFILE=dev
-[ "$PROFILE" = release ] && NATIVE_PROFILE=release
+NATIVE_PROFILE=${NATIVE_PROFILE:-release}
 dir_of() { case "$1" in dev) echo debug ;; *) echo "$1" ;; esac; }
 TARGET=aarch64-unknown-linux-gnu
 SYSROOT=${QEMU_LD_PREFIX:-/usr/aarch64-linux-gnu}
