@@ -272,12 +272,14 @@ pub struct SteeringParams {
     pub nearer_is_up: bool,
     /// Hysteresis for sequences; `None` for independent frames.
     pub hysteresis: Option<Hysteresis>,
-    /// Whether a gap with no laser segment at all is floor when the
-    /// columns' peaks ([`LineProfile::peak`]) lie along the floor line: a
-    /// line too faint for the threshold, as on a red rug (see
-    /// [`Steering`], step 4). The detector takes the peaks with the
-    /// automatic threshold only: with a fixed one this does nothing.
-    /// Default `true`.
+    /// Whether a gap is floor when the line goes on along the floor line
+    /// through it, below what the columns' best segments show: as the
+    /// columns' peaks ([`LineProfile::peak`]) where there is no segment (a
+    /// line too faint for the threshold, as on a red rug), or as their
+    /// runner-up segments (under a brighter red stripe elsewhere in the
+    /// column); see [`Steering`], step 4. The detector takes the peaks
+    /// with the automatic threshold only: with a fixed one only the
+    /// runner-ups count. Default `true`.
     pub faint_floor: bool,
 }
 
@@ -330,14 +332,20 @@ enum Class {
 ///    obstacle (nearer), hole (farther) or missing (a hole, never driven
 ///    into, unless step 4 finds a faint line there).
 /// 4. **Gaps** are stretches of non-floor columns wider than `min_gap`.
-///    A stretch with no laser segment at all is floor when at least three
-///    quarters of its columns have their peak score (above half the
-///    threshold) within the tolerance of the floor line, at a mean distance
-///    from it of at most 0.4 tolerances: the line is there, too faint for
-///    the threshold (on a red rug the ridge score keeps only what the laser
-///    adds over the red). Noise peaks that fall within the tolerance are
-///    spread across it, half a tolerance away on average; a dark box or a
-///    hole shows noise at the floor row, or the laser elsewhere.
+///    A stretch is floor when the line goes on through it along the floor
+///    line: at least three quarters of its columns show it, at a mean
+///    distance from the floor line of at most 0.4 tolerances, and every
+///    nearer column is among them. A column shows it with no segment at
+///    all but its peak score (above half the threshold) within the
+///    tolerance (the line too faint for the threshold: on a red rug the
+///    ridge score keeps only what the laser adds over the red), or with
+///    its runner-up segment within the tolerance, however faint, under a
+///    brighter one elsewhere (a thin red stripe on the floor). Noise that
+///    falls within the tolerance is spread across it, half a tolerance
+///    away on average. The laser's sheet stops at the first surface it
+///    meets: where it lights a box it cannot also light the floor behind
+///    it, so a box's columns show the floor line only as noise, and a
+///    hole's show noise or the laser elsewhere.
 /// 5. **The corridor** is blocked when its gap columns exceed the tolerance.
 ///    Gaps outside the corridor never make it turn. When blocked, the robot
 ///    turns to the side (left or right of the corridor's centre) with
@@ -671,28 +679,38 @@ impl<const W: usize> Steering<W> {
             }
             let start = x;
             let (mut near, mut seen, mut sum_row) = (0u16, 0u16, 0.0f32);
-            let mut faint = 0u16;
-            let mut faint_dev = 0.0f32;
+            // Columns with no laser segment whose peak is on the floor
+            // line (`Faint`), or whose runner-up segment is on it, and how
+            // far those lie from it; nearer columns with no runner-up there.
+            let (mut on_line, mut on_dev, mut near_alone) = (0u16, 0.0f32, 0u16);
             while x < width && self.class[x as usize] != Class::Floor {
-                match self.class[x as usize] {
-                    Class::Near => near += 1,
-                    Class::Faint => {
-                        faint += 1;
-                        if let Some(pk) = profile.peak(x) {
-                            faint_dev += libm::fabsf(pk.row as f32 - floor_rows[x as usize]);
-                        }
-                    }
-                    _ => {}
+                let fr = floor_rows[x as usize];
+                let class = self.class[x as usize];
+                let alt = profile
+                    .second(x)
+                    .map(|a| libm::fabsf(a.row - fr))
+                    .filter(|&d| d <= tol);
+                let dev = match class {
+                    Class::Faint => profile.peak(x).map(|pk| libm::fabsf(pk.row as f32 - fr)),
+                    _ => alt,
+                };
+                if let Some(d) = dev {
+                    on_line += 1;
+                    on_dev += d;
+                } else if class == Class::Near {
+                    near_alone += 1;
                 }
+                near += (class == Class::Near) as u16;
                 if let Some(r) = usable(x) {
                     seen += 1;
                     sum_row += r;
                 }
                 x += 1;
             }
-            let faint_floor = near == 0
-                && faint as f32 >= FAINT_SHARE * (x - start) as f32
-                && faint_dev <= FAINT_SPREAD * tol * faint as f32;
+            let faint_floor = p.faint_floor
+                && near_alone == 0
+                && on_line as f32 >= FAINT_SHARE * (x - start) as f32
+                && on_dev <= FAINT_SPREAD * tol * on_line as f32;
             if x - start < min_gap || faint_floor {
                 // A speck, or a faint line on the floor: count it as
                 // floor on its side.
@@ -1722,6 +1740,54 @@ mod tests {
             Some((80, 120)),
             "{v:?}"
         );
+    }
+
+    #[test]
+    fn a_line_that_goes_on_under_a_brighter_stripe_is_floor() {
+        // The line at row 40 (200); over 80..120 a thin red strip on the
+        // floor at row 25 (250) outshines it, and the line there is weaker
+        // (120): less than half the strip, as thin as it, but above the
+        // threshold (100), so each column's runner-up.
+        let striped = |line: &dyn Fn(usize) -> Option<usize>| {
+            let mut f = peaked(|x| {
+                Some(match x {
+                    80..120 => (line(x)?, 120),
+                    _ => (40, 200),
+                })
+            });
+            for x in 80..120 {
+                f[24 * W + x] = 187;
+                f[25 * W + x] = 250;
+                f[26 * W + x] = 187;
+            }
+            f
+        };
+        let st = |faint_floor| {
+            Steering::new(SteeringParams {
+                faint_floor,
+                ..SteeringParams::default()
+            })
+        };
+        let f = striped(&|_| Some(40));
+        let v = raw_verdict(&f, &mut st(true));
+        assert_eq!(v.decision, Decision::Forward, "{v:?}");
+        // The strip is the columns' line: without the rule, an obstacle.
+        let v = raw_verdict(&f, &mut st(false));
+        assert!(v.corridor_blocked, "{v:?}");
+        assert_eq!(v.gaps.first().map(|g| g.kind), Some(GapKind::Obstacle));
+        // The runner-up off the floor line (tolerance: 2 rows), spread
+        // across the tolerance as noise is, missing under a quarter of the
+        // strip (a box there: the sheet cannot also light the floor behind
+        // it), or just off the line under a tenth of it: an obstacle.
+        let off = |_: usize| Some(44usize);
+        let spread = |x: usize| Some(if x % 8 < 4 { 38 } else { 42 });
+        let part = |x: usize| (x < 110).then_some(40);
+        let stray = |x: usize| Some(if x < 116 { 40 } else { 43 });
+        let lines: [&dyn Fn(usize) -> Option<usize>; 4] = [&off, &spread, &part, &stray];
+        for line in lines {
+            let v = raw_verdict(&striped(line), &mut st(true));
+            assert!(v.corridor_blocked, "{v:?}");
+        }
     }
 
     /// A line at row `on` over the columns `span`, at `off` elsewhere.
