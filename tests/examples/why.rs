@@ -1,8 +1,10 @@
 //! Why the calibrated product decides what it does on one simulated scene:
 //! its verdict and gaps, and for each gap the frame's pixels at the truth's
 //! laser row (debugging aid): `cargo run --release -p laserline-tests
-//! --example why -- SEED INDEX`.
-use laserline_tests::pipeline::{product_decision, Product};
+//! --example why -- SEED INDEX`. `TRUTH=1` adds the truth across the
+//! corridor, `PRIOR=1` the rig, band and prior, `COLS=A:B:STEP` the line
+//! profile of every STEP-th column in `A..B` beside the truth.
+use laserline_tests::pipeline::{product_decision, Product, SimDetector};
 use laserline_tests::sim::{random_scene, shoot};
 
 fn main() {
@@ -58,6 +60,32 @@ fn main() {
             );
         }
         println!();
+    }
+    if let Ok(cols) = std::env::var("COLS") {
+        let n: Vec<u16> = cols.split(':').filter_map(|a| a.parse().ok()).collect();
+        let (a, b, step) = (n[0], n[1], n.get(2).copied().unwrap_or(1).max(1));
+        let cfg = p.config(f).expect("config");
+        let mut d = Box::new(SimDetector::new(cfg).expect("detector"));
+        let s = d.process_frame(&f.data, f.stride(), true).expect("frame");
+        println!("threshold {} stripe {:?}", s.threshold, cfg.stripe);
+        let floor = v.floor;
+        for x in (a..b).step_by(step as usize) {
+            let ct = &t.columns[x as usize];
+            let pr = d.profile();
+            let pt = |q: Option<laserline_kernel::LinePoint>| {
+                q.map(|q| format!("{:.1}/{}/{}", q.row, q.peak, q.thickness))
+                    .unwrap_or("-".into())
+            };
+            println!(
+                "  x {x}: truth {:?} {:?} | floor {:?} | best {} second {} peak {:?}",
+                ct.kind,
+                ct.row.map(|r| r.round()),
+                floor.map(|fl| fl.row(x as f32).round()),
+                pt(pr.at(x)),
+                pt(pr.second(x)),
+                pr.peak(x).map(|k| (k.row, k.score)),
+            );
+        }
     }
     for g in &v.gaps {
         println!(
