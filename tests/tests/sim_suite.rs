@@ -8,9 +8,10 @@
 //! The issue's targets for ours are false forward ≤ 1 % of blocked scenes,
 //! false turn ≤ 3 % of clear scenes, direction right in ≥ 95 % of blocked
 //! scenes with a clearly freer side. They are printed with the table, met
-//! or not. What is asserted is a floor under today's measurement (seed 1,
-//! 500 scenes: calibrated false forward 0.7 % (2/306), false turn 2.1 %
-//! (4/194), direction 95.3 % (164/172), and stop where neither side is
+//! or not. What is asserted is the issue's targets, which this seed meets,
+//! and a floor under today's stop count (seed 1, 500 scenes: calibrated
+//! false forward 0.7 % (2/306), false turn 1.5 % (3/194), direction 95.3 %
+//! (164/172), and stop where neither side is
 //! clearly freer 90.3 % (121/134): the issue sets no target for it, but
 //! without it direction could be bought by turning whenever blocked), so
 //! that no change makes it worse unnoticed, and that ours beats the thesis
@@ -23,7 +24,9 @@
 //! row rather than its slope, and a line too faint for the threshold taken
 //! for floor where its peaks follow the floor line
 //! (`SteeringParams::faint_floor`), from 3.6 % false turns to 2.1 % (without
-//! the faint line, 3.1 %: the false-turn floor fails). The misses that remain are listed;
+//! the faint line, 3.1 %: the false-turn floor fails); and the line taken
+//! where it goes on as the runner-up under a brighter red strip, 1.5 %. The
+//! misses that remain are listed;
 //! most are obstacles that move the line by about the tolerance (a box face
 //! a row or two off the floor line), walls as wide as the view within the
 //! tilt a pitched floor may have, and, in a bright room, a faint line lost
@@ -42,10 +45,12 @@ use laserline_tests::accuracy::{by_light, by_tag, format_table, run_with, Tally}
 const SEED: u64 = 1;
 const SCENES: u64 = 500;
 
-/// Regression floors for the calibrated product (see the module docs).
-const MAX_FALSE_FORWARD: f64 = 0.015;
+/// Regression floors for the calibrated product (see the module docs):
+/// the issue's three targets, which this seed meets (0.7 %, 1.5 %, 95.3 %:
+/// one more direction miss fails), and a floor for stopping.
+const MAX_FALSE_FORWARD: f64 = 0.01;
 const MAX_FALSE_TURN: f64 = 0.03;
-const MIN_DIRECTION: f64 = 0.93;
+const MIN_DIRECTION: f64 = 0.95;
 const MIN_STOP: f64 = 0.85;
 
 fn line(name: &str, t: &Tally) -> String {
