@@ -1,7 +1,9 @@
-//! Which columns the faint-floor rule ([`SteeringParams::faint_floor`])
-//! takes for floor, by their true kind, over a simulated suite: every
-//! calibrated scene judged with the rule and without it. Prints the scenes
-//! where it took a column that is not floor, then the totals. `cargo run
+//! Which columns the faint-floor rule ([`SteeringParams::faint_floor`]:
+//! the line's peaks where it has no segment, its runner-up segments under
+//! a brighter strip) takes for floor, by their true kind, over a simulated
+//! suite: every calibrated scene judged with the rule and without it.
+//! Prints the scenes where it took a column that is not floor, then the
+//! totals. `cargo run
 //! --release -p laserline-tests --example faint_audit -- SEED [SCENES]`.
 //!
 //! [`SteeringParams::faint_floor`]: laserline_kernel::decide::SteeringParams::faint_floor
