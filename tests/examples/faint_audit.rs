@@ -3,8 +3,8 @@
 //! a brighter strip) takes for floor, by their true kind, over a simulated
 //! suite: every calibrated scene judged with the rule and without it.
 //! Prints the scenes where it took a column that is not floor, then the
-//! totals. `cargo run
-//! --release -p laserline-tests --example faint_audit -- SEED [SCENES]`.
+//! totals. `cargo run --release -p laserline-tests --example faint_audit
+//! -- SEED [SCENES]`.
 //!
 //! [`SteeringParams::faint_floor`]: laserline_kernel::decide::SteeringParams::faint_floor
 use laserline_kernel::decide::Verdict;
