@@ -74,6 +74,7 @@ fn hi64(a: m128i) -> m128i {
 /// Splits 48 bytes of packed 3-byte pixels into the 16 bytes at offset 0,
 /// 1 and 2 of each pixel (the SSE2 de-interleave network OpenCV also uses:
 /// four rounds of byte interleaving undo the stride 3).
+#[cfg_attr(all(target_feature = "ssse3", not(test)), allow(dead_code))]
 #[inline(always)]
 fn deinterleave3(s: &[u8]) -> [m128i; 3] {
     let (t00, t01, t02) = (load(&s[..16]), load(&s[16..32]), load(&s[32..48]));
@@ -93,6 +94,65 @@ fn deinterleave3(s: &[u8]) -> [m128i; 3] {
     ]
 }
 
+/// `pshufb` control bytes that move byte `3 · i + k` of a 48-byte group of
+/// 3-byte pixels to lane `i`, from the group's 16-byte part `part`; lanes
+/// whose byte lies in another part get `0x80` (zero).
+const fn pick3(k: usize, part: usize) -> [u8; 16] {
+    let mut m = [0x80u8; 16];
+    let mut i = 0;
+    while i < 16 {
+        let at = 3 * i + k;
+        if at / 16 == part {
+            m[i] = (at % 16) as u8;
+        }
+        i += 1;
+    }
+    m
+}
+
+/// As [`deinterleave3`], with SSSE3's byte shuffle: three shuffles and two
+/// `or`s per channel (15 instructions) instead of the 24-step network.
+/// Compiled where the target has SSSE3 (`x86-64-v2` and up: this
+/// workspace's `.cargo/config.toml`); equal to the network (test below).
+#[cfg(target_feature = "ssse3")]
+#[inline(always)]
+fn deinterleave3_ssse3(s: &[u8]) -> [m128i; 3] {
+    use safe_arch::shuffle_av_i8z_all_m128i as shuf;
+    const M: [[[u8; 16]; 3]; 3] = {
+        let mut m = [[[0u8; 16]; 3]; 3];
+        let mut k = 0;
+        while k < 3 {
+            let mut p = 0;
+            while p < 3 {
+                m[k][p] = pick3(k, p);
+                p += 1;
+            }
+            k += 1;
+        }
+        m
+    };
+    let t = [load(&s[..16]), load(&s[16..32]), load(&s[32..48])];
+    let ch = |k: usize| {
+        let m = |p: usize| m128i::from(M[k][p]);
+        or(or(shuf(t[0], m(0)), shuf(t[1], m(1))), shuf(t[2], m(2)))
+    };
+    [ch(0), ch(1), ch(2)]
+}
+
+/// The three channels of 16 pixels: by byte shuffles where the target has
+/// SSSE3, else by the SSE2 network.
+#[inline(always)]
+fn split3(s: &[u8]) -> [m128i; 3] {
+    #[cfg(target_feature = "ssse3")]
+    {
+        deinterleave3_ssse3(s)
+    }
+    #[cfg(not(target_feature = "ssse3"))]
+    {
+        deinterleave3(s)
+    }
+}
+
 /// Red (`redness == false`) or R − max(G, B) of 3-byte pixels with red at
 /// byte `RI` and green/blue at `GI`/`BI`, 16 pixels at a time. Returns the
 /// pixels done (whole blocks); the caller scores the rest.
@@ -107,7 +167,7 @@ pub(super) fn rgb3<const RI: usize, const GI: usize, const BI: usize>(
         let Ok(o) = <&mut [u8; 16]>::try_from(o) else {
             continue;
         };
-        let c = deinterleave3(s);
+        let c = split3(s);
         let v = if redness {
             // max(R − max(G, B), 2 · (R − 192)), both saturating (the
             // doubled part is at most 126: no overflow).
@@ -178,4 +238,32 @@ pub(super) fn yuv422<const UYVY: bool>(src: &[u8], out: &mut [u8], redness: bool
         done += 16;
     }
     done
+}
+
+#[cfg(all(test, target_feature = "ssse3"))]
+mod tests {
+    use super::*;
+
+    /// The shuffle path and the SSE2 network split every byte position of
+    /// many groups alike (the network stays the path of an SSE2-only
+    /// build, and is tested here against the shuffle as well as, through
+    /// the parent module, against the scalar reference there).
+    #[test]
+    fn shuffle_and_network_split_alike() {
+        let mut s = [0u8; 48];
+        for seed in 0..512u32 {
+            for (i, b) in s.iter_mut().enumerate() {
+                *b =
+                    (seed.wrapping_mul(2_654_435_761).rotate_left(i as u32) ^ (i as u32 * 7)) as u8;
+            }
+            let a: [[u8; 16]; 3] = deinterleave3(&s).map(|v| v.into());
+            let b: [[u8; 16]; 3] = deinterleave3_ssse3(&s).map(|v| v.into());
+            assert_eq!(a, b, "seed {seed}");
+            for (k, ch) in a.iter().enumerate() {
+                for (i, &v) in ch.iter().enumerate() {
+                    assert_eq!(v, s[3 * i + k], "seed {seed} channel {k} pixel {i}");
+                }
+            }
+        }
+    }
 }
