@@ -7,6 +7,7 @@
 
 use crate::config::{Config, ConfigError, Threshold};
 use crate::label::{Blob, LabelFlags, Labeler};
+use crate::lanes::Lanes;
 use crate::line::LineProfile;
 use crate::pixel::{self, PixelError};
 use crate::ridge;
@@ -143,10 +144,10 @@ pub struct Detector<
     labeler: Labeler<R, L, B>,
     profile: LineProfile<W>,
     /// The row being emitted; with a ridge, first the laser-off scores.
-    scores: [u8; W],
+    scores: Lanes<W>,
     /// The last `2·ridge + 1` rows of scores, by `(y − top) % RING`;
     /// without a ridge, row 0 holds the laser-off scores.
-    ring: [[u8; W]; RING],
+    ring: [Lanes<W>; RING],
     runs: Vec<Run, R>,
     hist: Histogram,
     threshold: u8,
@@ -178,8 +179,8 @@ impl<const W: usize, const R: usize, const L: usize, const B: usize, const RING:
             auto: AutoParams::default(),
             labeler: Labeler::new(config.width, config.connectivity, config.area_filter()),
             profile: LineProfile::new(),
-            scores: [0; W],
-            ring: [[0; W]; RING],
+            scores: Lanes::ZERO,
+            ring: [Lanes::ZERO; RING],
             runs: Vec::new(),
             hist: Histogram::new(),
             threshold: 0,

@@ -81,6 +81,7 @@ pub mod decide;
 pub mod detector;
 pub mod drive;
 pub mod label;
+mod lanes;
 pub mod line;
 pub mod pixel;
 pub mod range;

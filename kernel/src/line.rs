@@ -43,6 +43,7 @@
 //! rows farther below its top. (With the old unbounded stripe the 32-bit
 //! sum overflowed at about 5800 rows: found by fuzzing.)
 
+use crate::lanes::Lanes;
 use crate::runs::Run;
 
 /// Rows below the stripe top a profile takes: the sums above fit 32 bits.
@@ -161,8 +162,8 @@ pub struct LineProfile<const W: usize> {
     cols: [Column; W],
     /// Per column, the highest score of any pixel, and its row (see
     /// [`push_peaks`](Self::push_peaks)).
-    peak: [u8; W],
-    peak_row: [u8; W],
+    peak: Lanes<W>,
+    peak_row: Lanes<W>,
     width: u16,
     top: u16,
     gap: u16,
@@ -175,8 +176,8 @@ impl<const W: usize> LineProfile<W> {
         const { assert!(W > 0 && W <= u16::MAX as usize, "W must be in 1..=65535") };
         LineProfile {
             cols: [Column::EMPTY; W],
-            peak: [0; W],
-            peak_row: [0; W],
+            peak: Lanes::ZERO,
+            peak_row: Lanes::ZERO,
             width: 0,
             top: 0,
             gap: 0,
