@@ -58,15 +58,15 @@ fn mean(sum: u32, n: u32, r: u32) -> u8 {
 /// four, then eight ([`levels`] picks how far), and a window is a few taps
 /// of those (11 = 4 + 4 + 2 + 1: two passes and 4 taps, not 11 taps) —
 /// then a multiply-high mean per pixel; the clipped
-/// ends go pixel by pixel. On x86-64 the interior comes instead from SSE2
-/// prefix sums, one pass and one subtraction per pixel whatever the window
-/// (`smooth/x86.rs`: the same output, a quarter less time for the default
-/// pipeline on the real photographs). The sliding window
+/// ends go pixel by pixel, each window the last one and one more score.
+/// On x86-64 the interior comes instead from an SSE2 running sum of the
+/// window's differences, one pass whatever the window (`smooth/x86.rs`:
+/// the same output in less time). The sliding window
 /// ([`smooth_row_sliding`], a loop-carried sum: about 30 instructions per
 /// pixel) is the reference both are tested against, and serves short rows.
 pub fn smooth_row(scores: &mut [u8], window: u8) {
     #[cfg(target_arch = "x86_64")]
-    smooth_row_prefix(scores, window);
+    smooth_row_running(scores, window);
     #[cfg(not(target_arch = "x86_64"))]
     smooth_row_levels(scores, window, levels(window as usize));
 }
@@ -74,13 +74,13 @@ pub fn smooth_row(scores: &mut [u8], window: u8) {
 #[cfg(target_arch = "x86_64")]
 mod x86;
 
-/// [`smooth_row`] on x86-64: the interior from SSE2 prefix sums (see
-/// `x86`), the clipped ends as on every target. (The same method in
-/// portable Rust does not pay on aarch64: LLVM makes the in-vector scan
+/// [`smooth_row`] on x86-64: the interior from an SSE2 running sum (see
+/// `x86`), the clipped ends as on every target. (A scan of this kind in
+/// portable Rust did not pay on aarch64: LLVM made the in-vector scan
 /// scalar, and the A72 estimate's default pipeline rose from 584k to 754k
 /// instructions a frame.)
 #[cfg(target_arch = "x86_64")]
-fn smooth_row_prefix(scores: &mut [u8], window: u8) {
+fn smooth_row_running(scores: &mut [u8], window: u8) {
     let Some(half) = block_half(scores, window) else {
         return;
     };
@@ -92,7 +92,7 @@ fn smooth_row_prefix(scores: &mut [u8], window: u8) {
     scores[w - half..].copy_from_slice(&right[..half]);
 }
 
-/// The window's half-width when `scores` takes a block path (prefix sums
+/// The window's half-width when `scores` takes a block path (running sums
 /// or pair sums); `None` when the row is already done: a window that is
 /// off (1, even or out of range) leaves it alone, and a row shorter than
 /// `2 · window` goes through the sliding window.
@@ -110,14 +110,23 @@ fn block_half(scores: &mut [u8], window: u8) -> Option<usize> {
 /// The means of the `half` first and last columns, whose windows the row's
 /// ends clip, from the original scores (`w ≥ 2 · half + 1`).
 fn clipped_ends(scores: &[u8], half: usize) -> ([u8; 16], [u8; 16]) {
+    // Each window is the last one and one more score (from the left end,
+    // or the right going back): a running sum, not a sum per window.
     let w = scores.len();
     let mut left = [0u8; 16];
     let mut right = [0u8; 16];
+    let mut sum: u32 = scores[..half].iter().map(|&s| s as u32).sum();
     for (x, o) in left[..half].iter_mut().enumerate() {
-        *o = clipped_mean(scores, x, half);
+        sum += scores[x + half] as u32;
+        let n = (x + half + 1) as u32;
+        *o = mean(sum, n, recip(n));
     }
-    for (x, o) in (w - half..w).zip(right[..half].iter_mut()) {
-        *o = clipped_mean(scores, x, half);
+    let mut sum: u32 = scores[w - half..].iter().map(|&s| s as u32).sum();
+    for (i, o) in right[..half].iter_mut().enumerate().rev() {
+        // Column `w − half + i`, whose window starts at `w − 2·half + i`.
+        sum += scores[w - 2 * half + i] as u32;
+        let n = (2 * half - i) as u32;
+        *o = mean(sum, n, recip(n));
     }
     (left, right)
 }
@@ -332,15 +341,6 @@ fn widen(dst: &mut [u16], src: &[u8]) {
         *d = v as u16;
     }
     tail.fill(0);
-}
-
-/// The mean of the window centred on `x` clipped to the row (`x ± half`).
-fn clipped_mean(scores: &[u8], x: usize, half: usize) -> u8 {
-    let lo = x.saturating_sub(half);
-    let hi = (x + half).min(scores.len() - 1);
-    let n = (hi - lo + 1) as u32;
-    let sum: u32 = scores[lo..=hi].iter().map(|&s| s as u32).sum();
-    mean(sum, n, recip(n))
 }
 
 /// [`smooth_row`] as a sliding window, one pixel at a time: the reference

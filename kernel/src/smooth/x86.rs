@@ -1,20 +1,24 @@
-//! SSE2 box sums for x86-64: a running (prefix) sum in 16-bit lanes.
+//! SSE2 box sums for x86-64: the sliding window as a running sum.
 //!
 //! Why: the portable path builds each window from pair sums and taps (11
 //! columns: two passes and four taps over widened scores), about 7
-//! instructions per pixel on x86-64 and half of the default pipeline on
-//! the real photographs; each level is written to a small stack array
-//! that the next one reads back at once, unaligned. A prefix sum needs one
-//! pass and one subtraction whatever the window: `Σ s[x - h ..= x + h] =
-//! P[x + h + 1] − P[x − h]` with `P[i] = Σ s[..i]`. It runs about as many
-//! instructions (callgrind) but a quarter less time (`laserline bench` on
-//! the real photographs, defaults: 102 → 74 µs a frame). Its sums wrap in 16
-//! bits, but a window's true sum is at most 31 · 255 < 2¹⁶, so the wrapping
-//! difference is exact. Within a vector the prefix takes three shifted adds
-//! (log-step over 8 lanes) and the running total is carried from lane 7.
+//! instructions per pixel on x86-64; each level is written to a small
+//! stack array that the next one reads back at once, unaligned. Here
+//! the window slides: `S[x] = S[x − 1] + s[x + h] − s[x − h − 1]`, so the
+//! window sums are the running sum of those differences, which two
+//! unaligned loads of the row give 16 columns at a time, whatever the
+//! window. Within a vector the running sum takes three shifted adds
+//! (log-step over 8 lanes); the total is carried from lane 7. The sums
+//! wrap in 16 bits, but a window's true sum is at most 31 · 255 < 2¹⁶, so
+//! the wrapping arithmetic is exact.
+//!
+//! History, measured side by side (`laserline-compare`, 640x480 RGB24,
+//! defaults, best of 30): prefix sums of the row kept in a stack buffer
+//! and read back at `x + h + 1` and `x − h` took the pipeline to 4.43–4.48×
+//! the plain read; the sliding differences, with no buffer, 3.98–4.00×.
 //!
 //! aarch64 keeps the portable path (there it vectorises well and SIMD
-//! prefix sums would need `unsafe` NEON intrinsics). The means are the
+//! running sums would need `unsafe` NEON intrinsics). The means are the
 //! portable path's [`super::mean16`] in vector form, so the output equals
 //! [`super::smooth_row_sliding`] exactly (tests below and in the parent).
 
@@ -29,60 +33,18 @@ use safe_arch::{
     zeroed_m128i,
 };
 
-/// Output pixels per block: the block's prefix sums (and the window's
-/// reach) live in a stack buffer.
-const BLK: usize = 256;
-/// Prefix sums kept per block: the block and its window (`k ≤ 31`), and
-/// up to 15 more from the last 16 scores added at once.
-const SPAN: usize = BLK + 31 + 15;
-
-/// The sums are kept as little-endian bytes (`p[2i], p[2i + 1]` is sum
-/// `i`), so that 8 of them are one unaligned load or store.
-#[inline(always)]
-fn load_sums(p: &[u8], i: usize) -> m128i {
-    load(&p[2 * i..])
-}
-
-#[inline(always)]
-fn store_sums(p: &mut [u8], i: usize, v: m128i) {
-    let mut a = [0u8; 16];
-    store_unaligned_m128i(&mut a, v);
-    p[2 * i..2 * i + 16].copy_from_slice(&a);
-}
-
-#[inline(always)]
-fn sum_at(p: &[u8], i: usize) -> u16 {
-    u16::from_le_bytes([p[2 * i], p[2 * i + 1]])
-}
-
-#[inline(always)]
-fn set_sum(p: &mut [u8], i: usize, v: u16) {
-    p[2 * i..2 * i + 2].copy_from_slice(&v.to_le_bytes());
-}
-
 /// The inclusive prefix of 8 lanes plus `carry` (the running total in every
-/// lane); returns the sums and the new carry.
+/// lane); returns the sums and the new carry. The vector's own total
+/// (lane 7: into lanes 4..8, then 32-bit lane 3 into all) is taken before
+/// the carry is added, so that the chain from one vector to the next is
+/// one add.
 #[inline(always)]
 fn prefix8(v: m128i, carry: m128i) -> (m128i, m128i) {
     let v = add16(v, bshl::<2>(v));
     let v = add16(v, bshl::<4>(v));
     let v = add16(v, bshl::<8>(v));
-    let v = add16(v, carry);
-    // Lane 7 into every lane: 7 into lanes 4..8, then 32-bit lane 3 into all.
-    let c = pshufd::<0xFF>(pshufhw::<0xFF>(v));
-    (v, c)
-}
-
-/// Appends the prefix sums of 16 scores `s[..16]` at `p[at..at + 16]`.
-#[inline(always)]
-fn push16(p: &mut [u8], at: usize, s: &[u8], carry: m128i) -> m128i {
-    let v = load(s);
-    let z = zeroed_m128i();
-    let (lo, c) = prefix8(unpack_low_i8_m128i(v, z), carry);
-    let (hi, c) = prefix8(unpack_high_i8_m128i(v, z), c);
-    store_sums(p, at, lo);
-    store_sums(p, at + 8, hi);
-    c
+    let t = pshufd::<0xFF>(pshufhw::<0xFF>(v));
+    (add16(v, carry), add16(carry, t))
 }
 
 /// The rounded mean of 8 window sums, as [`mean16`] lane by lane.
@@ -96,69 +58,69 @@ fn means8(sum: m128i, half: m128i, r_hi: m128i, r_lo: m128i) -> m128i {
 /// `k = 2 · half + 1` columns (the caller has saved the clipped ends and
 /// checked `3 ≤ k ≤ 31`, `w ≥ 2k`). `r_hi`, `r_lo`: the halves of the
 /// reciprocal of `k` (see [`mean16`]).
+///
+/// The window slides: `S[x] = S[x − 1] + s[x + h] − s[x − h − 1]`, so the
+/// sums are the running (prefix) sum of those differences, 16 columns per
+/// step from two unaligned loads of the row itself. The loads reach back
+/// `h + 1 ≤ 16` columns, so each step's means are stored one step late,
+/// after the next step has read what they overwrite. The sums wrap in 16
+/// bits; a window's true sum is at most 31 · 255 < 2¹⁶, so they are exact.
 pub(super) fn smooth_interior(scores: &mut [u8], half: usize, r_hi: u16, r_lo: u16) {
     let w = scores.len();
     let k = 2 * half + 1;
     let end = w - half;
-    // `p[j]` is the (wrapping) sum of scores `base .. base + j` with
-    // `base = x0 - half`: output x of the block needs `p[x - x0 + k] -
-    // p[x - x0]`, so the block needs `p[..BLK + k]`.
-    let mut p = [0u8; 2 * SPAN];
     // `black_box`: knowing where the reciprocal comes from, LLVM rebuilds
     // the multiply-high in 32-bit lanes (four `pmuludq` and their
-    // shuffles instead of one `pmulhuw`; callgrind: the prefix path then
-    // cost more than the pair sums it replaces).
+    // shuffles instead of one `pmulhuw`).
     let (vh, vhi, vlo) = (
         splat16(half as i16),
         splat16(r_hi as i16),
         core::hint::black_box(splat16(r_lo as i16)),
     );
-    let mut x0 = half;
-    // The block's prefix sums known so far: `p[..have]`, from scores
-    // `x0 - half ..`; `carry` is `p[have - 1]` in every lane (zero at
-    // first: `p[0]` is the empty sum).
-    let mut have = 1usize;
-    let mut carry = zeroed_m128i();
-    loop {
-        let len = (end - x0).min(BLK);
-        // Extend to `p[..len + k]` (scores `x0 - half .. x0 + len + half`,
-        // all still the originals: outputs so far end at `x0`).
-        let need = len + k;
-        let base = x0 - half;
-        while have < need && base + have + 15 <= w {
-            carry = push16(&mut p, have, &scores[base + have - 1..], carry);
-            have += 16;
+    let z = zeroed_m128i();
+    let mut sum: u16 = scores[..k].iter().map(|&v| v as u16).sum();
+    let first = mean16(sum, half as u16, r_hi, r_lo);
+    let mut carry = splat16(sum as i16);
+    let mut x = half + 1;
+    let mut late: Option<(usize, m128i)> = None;
+    while x + 16 + half <= w {
+        let (a, b) = (load(&scores[x + half..]), load(&scores[x - half - 1..]));
+        let lo = sub16(unpack_low_i8_m128i(a, z), unpack_low_i8_m128i(b, z));
+        let hi = sub16(unpack_high_i8_m128i(a, z), unpack_high_i8_m128i(b, z));
+        let (lo, c) = prefix8(lo, carry);
+        let (hi, c) = prefix8(hi, c);
+        carry = c;
+        let v = pack_u8(means8(lo, vh, vhi, vlo), means8(hi, vh, vhi, vlo));
+        if let Some((at, v)) = late.replace((x, v)) {
+            store(scores, at, v);
         }
-        // The row's last few scores, one at a time.
-        while have < need {
-            let next = sum_at(&p, have - 1).wrapping_add(scores[base + have - 1] as u16);
-            set_sum(&mut p, have, next);
-            have += 1;
-            carry = splat16(next as i16);
-        }
-        let mut out = [0u8; 16];
-        let mut i = 0;
-        while i + 16 <= len {
-            let lo = sub16(load_sums(&p, i + k), load_sums(&p, i));
-            let hi = sub16(load_sums(&p, i + 8 + k), load_sums(&p, i + 8));
-            let (lo, hi) = (means8(lo, vh, vhi, vlo), means8(hi, vh, vhi, vlo));
-            store_unaligned_m128i(&mut out, pack_u8(lo, hi));
-            scores[x0 + i..x0 + i + 16].copy_from_slice(&out);
-            i += 16;
-        }
-        for j in i..len {
-            let sum = sum_at(&p, j + k).wrapping_sub(sum_at(&p, j));
-            scores[x0 + j] = mean16(sum, half as u16, r_hi, r_lo);
-        }
-        x0 += len;
-        if x0 >= end {
-            break;
-        }
-        // The next block starts `len` (= BLK) further on: keep the sums it
-        // shares with this one.
-        p.copy_within(2 * len..2 * have, 0);
-        have -= len;
+        x += 16;
     }
+    if late.is_some() {
+        sum = <[u16; 8]>::from(carry)[0];
+    }
+    // The rest one at a time, from a copy of the originals it reads (the
+    // late store overwrites some): columns `x − h − 1 ..` (fewer than 16
+    // outputs remain, so at most 16 + 2 · 15 + 1 bytes).
+    let from = x - half - 1;
+    let mut orig = [0u8; 48];
+    orig[..w - from].copy_from_slice(&scores[from..]);
+    if let Some((at, v)) = late {
+        store(scores, at, v);
+    }
+    for x in x..end {
+        sum = sum + orig[x + half - from] as u16 - orig[x - half - 1 - from] as u16;
+        scores[x] = mean16(sum, half as u16, r_hi, r_lo);
+    }
+    scores[half] = first;
+}
+
+/// `v` into `scores[at..at + 16]`.
+#[inline(always)]
+fn store(scores: &mut [u8], at: usize, v: m128i) {
+    let mut a = [0u8; 16];
+    store_unaligned_m128i(&mut a, v);
+    scores[at..at + 16].copy_from_slice(&a);
 }
 
 #[cfg(test)]
@@ -167,13 +129,13 @@ mod tests {
     extern crate std;
     use std::vec::Vec;
 
-    /// The whole row through the prefix path, whatever `smooth_row` picks.
+    /// The whole row through the running-sum path, whatever `smooth_row` picks.
     fn smooth(scores: &mut [u8], window: u8) {
-        super::super::smooth_row_prefix(scores, window);
+        super::super::smooth_row_running(scores, window);
     }
 
     #[test]
-    fn prefix_path_equals_the_sliding_window_at_every_length() {
+    fn running_path_equals_the_sliding_window_at_every_length() {
         let mut seed = 7u32;
         let src: Vec<u8> = (0..1400)
             .map(|_| {
@@ -199,7 +161,7 @@ mod tests {
 
     #[test]
     fn all_saturated_scores_do_not_overflow_the_window() {
-        // The prefix wraps many times over; the differences stay exact.
+        // The running sum wraps many times over; the differences stay exact.
         for window in (3..=31u8).step_by(2) {
             let mut row = [255u8; 2048];
             smooth(&mut row, window);
