@@ -79,6 +79,12 @@ fi
 step "cargo test (unit, property, simulator, real photographs, end to end)"
 cargo test --workspace
 
+step "kernel for baseline x86-64 (SSE2 paths)"
+# The workspace builds for x86-64-v2 (.cargo/config.toml); RUSTFLAGS
+# replaces those flags, so this builds the SSE2-only paths an older CPU
+# (or cargo-fuzz) takes, lint-clean, and runs the kernel's tests on them.
+RUSTFLAGS="-D warnings" CARGO_TARGET_DIR="$root/target/sse2" cargo test -q -p laserline-kernel --release
+
 step "OpenCV oracle"
 cargo build -q --release -p laserline
 if [ -f tests/opencv_compare.py ]; then

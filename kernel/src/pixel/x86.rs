@@ -97,6 +97,7 @@ fn deinterleave3(s: &[u8]) -> [m128i; 3] {
 /// `pshufb` control bytes that move byte `3 · i + k` of a 48-byte group of
 /// 3-byte pixels to lane `i`, from the group's 16-byte part `part`; lanes
 /// whose byte lies in another part get `0x80` (zero).
+#[cfg(target_feature = "ssse3")]
 const fn pick3(k: usize, part: usize) -> [u8; 16] {
     let mut m = [0x80u8; 16];
     let mut i = 0;
