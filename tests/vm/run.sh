@@ -240,10 +240,13 @@ ICOUNT=
 if [ "${LASERLINE_VM_ICOUNT:-0}" != off ]; then
     ICOUNT="-icount shift=${LASERLINE_VM_ICOUNT:-0},sleep=off"
 fi
-log "booting (TCG, timeout ${VM_TIMEOUT}s); serial console in $CONSOLE"
+# The CPU: the host builds for x86-64-v2 (.cargo/config.toml), and TCG's
+# default CPU (qemu64) has no SSSE3 or SSE4: the programs died there of an
+# illegal instruction. Nehalem is the first CPU of that level.
+log "booting (TCG, Nehalem, timeout ${VM_TIMEOUT}s); serial console in $CONSOLE"
 set +e
 timeout --kill-after=5 "$VM_TIMEOUT" qemu-system-x86_64 \
-    -accel tcg -m 512 -smp 1 -nographic -no-reboot $ICOUNT \
+    -accel tcg -cpu Nehalem -m 512 -smp 1 -nographic -no-reboot $ICOUNT \
     -nodefaults -serial stdio -monitor none \
     -kernel "$KERNEL" -initrd "$WORK/initramfs.gz" \
     -append "console=ttyS0 quiet loglevel=3 panic=-1" \
