@@ -63,7 +63,7 @@ impl Histogram {
     pub fn add_row(&mut self, scores: &[u8]) {
         let mut blocks = scores.chunks_exact(16);
         for c in &mut blocks {
-            if c.iter().all(|&s| s == 0) {
+            if all_zero(c) {
                 self.bins[0] += 16;
             } else {
                 self.add_scattered(c);
@@ -88,7 +88,7 @@ impl Histogram {
         let phase = phase % 4;
         let mut blocks = scores.chunks_exact(16);
         for c in &mut blocks {
-            if c.iter().all(|&s| s == 0) {
+            if all_zero(c) {
                 self.bins[0] += 4;
             } else {
                 for j in 0..4 {
@@ -155,6 +155,14 @@ impl Histogram {
         }
         255
     }
+}
+
+/// Whether a block of 16 scores is all zero: one 128-bit compare.
+/// (`iter().all(..)` compiled to sixteen byte compares, each a branch out
+/// of the loop at the first nonzero score, on x86-64 and aarch64 alike.)
+#[inline(always)]
+fn all_zero(c: &[u8]) -> bool {
+    <[u8; 16]>::try_from(c).is_ok_and(|b| u128::from_ne_bytes(b) == 0)
 }
 
 /// Parameters of the automatic rule.
