@@ -6,6 +6,7 @@
 #![allow(missing_docs)]
 
 pub mod config_file;
+pub mod cpu;
 pub mod floor;
 pub mod frames;
 pub mod options;

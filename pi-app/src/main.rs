@@ -48,6 +48,10 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    if let Err(e) = laserline::cpu::check() {
+        eprintln!("laserline: error: {e}");
+        return ExitCode::from(2);
+    }
     let raw: Vec<std::ffi::OsString> = std::env::args_os().collect();
     let (args, from_file) = match config_file::merge(&Cli::command(), raw) {
         Ok(x) => x,

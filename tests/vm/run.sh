@@ -243,10 +243,12 @@ fi
 # The CPU: the host builds for x86-64-v2 (.cargo/config.toml), and TCG's
 # default CPU (qemu64) has no SSSE3 or SSE4: the programs died there of an
 # illegal instruction. Nehalem is the first CPU of that level.
-log "booting (TCG, Nehalem, timeout ${VM_TIMEOUT}s); serial console in $CONSOLE"
+# LASERLINE_VM_CPU=qemu64 shows what a user of an older CPU sees.
+VM_CPU=${LASERLINE_VM_CPU:-Nehalem}
+log "booting (TCG, $VM_CPU, timeout ${VM_TIMEOUT}s); serial console in $CONSOLE"
 set +e
 timeout --kill-after=5 "$VM_TIMEOUT" qemu-system-x86_64 \
-    -accel tcg -cpu Nehalem -m 512 -smp 1 -nographic -no-reboot $ICOUNT \
+    -accel tcg -cpu "$VM_CPU" -m 512 -smp 1 -nographic -no-reboot $ICOUNT \
     -nodefaults -serial stdio -monitor none \
     -kernel "$KERNEL" -initrd "$WORK/initramfs.gz" \
     -append "console=ttyS0 quiet loglevel=3 panic=-1" \
