@@ -96,9 +96,9 @@ pub(super) fn smooth_interior(scores: &mut [u8], half: usize, r_hi: u16, r_lo: u
         }
         x += 16;
     }
-    if late.is_some() {
-        sum = <[u16; 8]>::from(carry)[0];
-    }
+    // The carry is the running sum in every lane (`sum` itself when no
+    // step ran).
+    sum = <[u16; 8]>::from(carry)[0];
     // The rest one at a time, from a copy of the originals it reads (the
     // late store overwrites some): columns `x − h − 1 ..` (fewer than 16
     // outputs remain, so at most 16 + 2 · 15 + 1 bytes).
