@@ -3,7 +3,7 @@
 //! [`thesis`] is the 2022 thesis's rule, kept as the baseline the product is
 //! measured against. The product's own rule is [`Steering`] (see its docs).
 
-use crate::config::Config;
+use crate::config::{Config, Span};
 use crate::detector::FrameSummary;
 use crate::label::Blob;
 use crate::line::LineProfile;
@@ -1384,6 +1384,61 @@ impl PriorBand {
             ends: at_least(ends),
         }
     }
+
+    /// Rows a stripe keeps above and below every row a calibrated floor
+    /// may take ([`floor_rows`](Self::floor_rows)), as a fraction of the
+    /// height: the line's own thickness and the rows the ridge score
+    /// compares it with.
+    pub const MARGIN_FRACTION: f32 = 0.02;
+
+    /// The rows every floor line this band allows around the calibrated
+    /// floor `prior` (row per column, `None` where unknown) can take, with
+    /// `margin` rows either side, clipped to `height`: the stripe must hold
+    /// them, or a tilt the band accepts moves the floor's line out of view
+    /// and it reads as a hole.
+    ///
+    /// A frame's floor is the prior moved by a straight correction whose
+    /// middle moves at most `middle` and whose ends move at most `ends`
+    /// from the middle ([`Steering::set_prior`]), so column `x` may move by
+    /// `middle + ends · t`, `t` its distance from the middle column over
+    /// half the width. `None` when no column is known, the width is zero
+    /// or the band or margin is not finite.
+    pub fn floor_rows(
+        &self,
+        width: u16,
+        height: u16,
+        prior: impl Fn(u16) -> Option<f32>,
+        margin: f32,
+    ) -> Option<Span> {
+        if !(self.middle.is_finite() && self.ends.is_finite() && margin.is_finite()) {
+            return None;
+        }
+        let mid = (width.checked_sub(1)? as f32) / 2.0;
+        let half = mid.max(1.0);
+        let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+        for x in 0..width {
+            let Some(r) = prior(x).filter(|r| r.is_finite()) else {
+                continue;
+            };
+            let d = libm::fabsf(self.middle)
+                + libm::fabsf(self.ends) * libm::fabsf(x as f32 - mid) / half;
+            lo = lo.min(r - d);
+            hi = hi.max(r + d);
+        }
+        if lo > hi {
+            return None;
+        }
+        if height == 0 {
+            return None;
+        }
+        let m = libm::fabsf(margin);
+        let top = libm::floorf(lo - m).clamp(0.0, height as f32) as u16;
+        let bottom = libm::ceilf(hi + 1.0 + m).clamp(0.0, height as f32) as u16;
+        Some(Span::new(
+            top.min(height.saturating_sub(1)),
+            bottom.max(top + 1).min(height),
+        ))
+    }
 }
 
 /// Why a calibrated floor was refused.
@@ -1516,7 +1571,7 @@ mod tests {
         assert_eq!(thesis(&[blob(0, 75)], 100).0, Decision::Forward);
     }
 
-    use crate::config::{Span, Threshold};
+    use crate::config::Threshold;
     use crate::detector::Detector;
     use crate::pixel::PixelFormat;
 
@@ -2135,7 +2190,78 @@ mod tests {
         }
     }
 
+    #[test]
+    fn floor_rows_hold_the_band_around_the_prior() {
+        let band = PriorBand {
+            middle: 10.0,
+            ends: 5.0,
+        };
+        // A flat prior at row 300: the ends may move 15 rows, plus 2.
+        let s = band.floor_rows(641, 480, |_| Some(300.0), 2.0).unwrap();
+        assert_eq!((s.start, s.end), (283, 318));
+        // Exactly: 300.5 ± 15 is 285.5..=315.5, the rows 285..=316.
+        let s = band.floor_rows(641, 480, |_| Some(300.5), 0.0).unwrap();
+        assert_eq!((s.start, s.end), (285, 317));
+        // A pipe's curve, deepest at the ends: the ends bound both sides
+        // here; only the known columns count.
+        let curve =
+            |x: u16| (!x.is_multiple_of(7)).then(|| 300.0 + ((x as f32 - 320.0) / 32.0).powi(2));
+        let s = band.floor_rows(641, 480, curve, 0.0).unwrap();
+        let ends = [1u16, 639].map(|x| curve(x).unwrap());
+        // The top: beside the bottom of the curve (column 319, 300.001
+        // moved up by 10 + 5/320), not at it.
+        assert_eq!(s.start, 289);
+        assert_eq!(s.end, (ends[0].max(ends[1]) + 15.0 + 1.0).ceil() as u16);
+        // Clipped to the frame, never empty.
+        let s = band.floor_rows(640, 480, |_| Some(478.0), 4.0).unwrap();
+        assert_eq!((s.start, s.end), (459, 480));
+        let s = band.floor_rows(640, 480, |_| Some(900.0), 0.0).unwrap();
+        assert_eq!((s.start, s.end), (479, 480));
+        // Nothing known, no width, no height, or a band that is not a number.
+        assert_eq!(band.floor_rows(640, 480, |_| None, 0.0), None);
+        assert_eq!(band.floor_rows(0, 480, |_| Some(3.0), 0.0), None);
+        assert_eq!(band.floor_rows(640, 0, |_| Some(3.0), 0.0), None);
+        assert_eq!(
+            PriorBand::uniform(f32::NAN).floor_rows(640, 480, |_| Some(3.0), 0.0),
+            None
+        );
+        assert_eq!(
+            band.floor_rows(640, 480, |_| Some(3.0), f32::INFINITY),
+            None
+        );
+    }
+
     proptest::proptest! {
+        /// Every floor line the band lets `fit_floor` take (a straight
+        /// correction of the prior, its middle within `middle`, its ends
+        /// within `ends` of the middle) lies inside `floor_rows`.
+        #[test]
+        fn floor_rows_hold_every_allowed_floor(
+            width in 3u16..1700,
+            base in 0.0f32..500.0,
+            bow in -0.001f32..0.001,
+            middle in 1.0f32..60.0,
+            ends in 1.0f32..60.0,
+            m in proptest::prop_oneof![proptest::strategy::Just(-1.0f32), proptest::strategy::Just(1.0f32), -1.0f32..1.0],
+            e in proptest::prop_oneof![proptest::strategy::Just(-1.0f32), proptest::strategy::Just(1.0f32), -1.0f32..1.0],
+        ) {
+            let band = PriorBand { middle, ends };
+            let c = (width - 1) as f32 / 2.0;
+            let prior = |x: u16| base + bow * (x as f32 - c) * (x as f32 - c);
+            let s = band.floor_rows(width, 4000, |x| Some(prior(x)), 0.0).unwrap();
+            // Middle moved by m·middle, ends by ±e·ends from it.
+            let corr = FloorLine::straight(m * middle - e * ends, e * ends / c);
+            for x in 0..width {
+                let r = prior(x) + corr.row(x as f32);
+                // Rows above the frame are clipped to its top.
+                let r = r.max(0.0);
+                proptest::prop_assert!(
+                    r >= s.start as f32 - 1e-2 && r < s.end as f32,
+                    "column {x}: row {r} outside {s:?}"
+                );
+            }
+        }
+
         /// Any rows at all (NaN, infinities, huge values, any height): no
         /// panic, and the only change is points set to NaN; a floor line
         /// with fewer than a third of the columns off it keeps every point

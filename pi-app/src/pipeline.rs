@@ -14,7 +14,7 @@ use crate::ranges::Ranger;
 use crate::report::{BlobJson, FrameLine, GapJson};
 use anyhow::{anyhow, bail, Context, Result};
 use laserline_kernel::band::BandFinder;
-use laserline_kernel::decide::{self, Decision, Steering, Verdict};
+use laserline_kernel::decide::{self, Decision, PriorBand, Steering, Verdict};
 use laserline_kernel::range::Ranging;
 use laserline_kernel::{Detector, PixelFormat, Span};
 use std::time::Instant;
@@ -188,7 +188,33 @@ impl Pipeline {
         let key = (width, height, format);
         if self.det.as_ref().map(|d| d.1) != Some(key) {
             let band = self.band.filter(|b| b.0 == (width, height)).map(|b| b.1);
-            let cfg = self.args.config(width, height, format, band)?;
+            let mut cfg = self.args.config(width, height, format, band)?;
+            // With a calibrated floor, the stripe holds every row its band
+            // lets the floor take: a tilt the band accepts must not move
+            // the line out of view, where it would read as a hole.
+            let floor_band = match &self.floor {
+                Some(f) => {
+                    f.check_size(width, height)?;
+                    let rows = &f.file.floor_rows;
+                    let band = self.args.floor_band(rows, cfg.width, cfg.height)?;
+                    let margin = PriorBand::MARGIN_FRACTION * cfg.height as f32;
+                    let prior = |x: u16| rows.get(x as usize).copied().flatten();
+                    if let Some(need) = band.floor_rows(cfg.width, cfg.height, prior, margin) {
+                        let s = cfg.stripe;
+                        if need.start < s.start || need.end > s.end {
+                            cfg.stripe = Span::new(s.start.min(need.start), s.end.max(need.end));
+                            if self.size.is_none() {
+                                eprintln!(
+                                    "laserline: --floor: the floor may take rows {}..{}: stripe rows {}..{} widened to {}..{}",
+                                    need.start, need.end, s.start, s.end, cfg.stripe.start, cfg.stripe.end
+                                );
+                            }
+                        }
+                    }
+                    Some(band)
+                }
+                None => None,
+            };
             let d = build(cfg)?;
             if let Some((w, h)) = self.size {
                 if (w, h) != (width, height) {
@@ -196,10 +222,8 @@ impl Pipeline {
                 }
             }
             if self.size.is_none() {
-                if let Some(f) = &self.floor {
-                    f.check_size(width, height)?;
+                if let (Some(f), Some(band)) = (&self.floor, floor_band) {
                     let rows = &f.file.floor_rows;
-                    let band = self.args.floor_band(rows, cfg.width, cfg.height)?;
                     if self.args.floor_tilt.is_some() {
                         eprintln!(
                             "laserline: --floor-tilt: the floor may move {:.1} rows in the middle, {:.1} at the ends",

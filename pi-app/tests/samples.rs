@@ -64,3 +64,44 @@ fn check(extra: &[&str]) {
         }
     }
 }
+
+/// A stripe too narrow for the calibrated floor's band (rows 192..197 of
+/// these 240) is widened to every row the band lets the floor take, and
+/// says so: the floor rows 191.1..192.1, moved by up to 4 % of the height
+/// in the middle and 4 % more at the ends (19.2 rows), with 2 % of the
+/// height either side. The frames then get what the README's stripe gives.
+#[test]
+fn a_stripe_too_narrow_for_the_floor_band_is_widened() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    let samples = root.join("samples");
+    let run = |stripe: &str| {
+        let out = Command::new(env!("CARGO_BIN_EXE_laserline"))
+            .args(["replay", "--nearer", "down", "--stripe", stripe, "--floor"])
+            .arg(samples.join("floor.json"))
+            .arg(&samples)
+            .output()
+            .expect("run laserline");
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let lines: Vec<serde_json::Value> = String::from_utf8(out.stdout)
+            .unwrap()
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect();
+        (String::from_utf8(out.stderr).unwrap(), lines)
+    };
+    let (err, narrow) = run("0.80:0.82");
+    assert!(
+        err.contains("stripe rows 192..197 widened to 167..217"),
+        "{err}"
+    );
+    let (_, readme) = run("0.74:0.86");
+    assert_eq!(narrow.len(), readme.len());
+    for (n, r) in narrow.iter().zip(&readme) {
+        assert_eq!(n["stripe"], serde_json::json!([167, 217]), "{n}");
+        assert_eq!(n["decision"], r["decision"], "{n}");
+    }
+}

@@ -142,7 +142,9 @@ impl Product {
     /// calibrate stripe` prints for that frame (the line's rows on the whole
     /// frame, 5 % of the height either side), as docs/DEPLOY.md has the
     /// owner do: the kernel's default 70–90 % cuts off the ends of a pipe's
-    /// curved line.
+    /// curved line. That stripe is widened, as `replay --floor` widens it,
+    /// to every row the band lets the floor take
+    /// ([`PriorBand::floor_rows`]).
     /// Returns `None` when the calibration frame shows too little line,
     /// even after darkening a room too bright for it.
     pub fn calibrated_for_scene(scene: &Scene) -> Option<Product> {
@@ -183,7 +185,21 @@ impl Product {
         rows.sort_by(f32::total_cmp);
         let band = laserline_kernel::band::stripe_around(&rows, scene.height as u16, 0.05)?;
         let h = scene.height as f32;
-        p.stripe = Some((band.start as f32 / h, band.end as f32 / h));
+        // Widened, as `replay --floor` widens it, to every row the tilt
+        // band lets the floor take: a tilt the band accepts must not move
+        // the line out of view.
+        let margin = PriorBand::MARGIN_FRACTION * h;
+        let floor = tilt_band(scene, mid)?.floor_rows(
+            scene.width as u16,
+            scene.height as u16,
+            |x| p.prior_row(x),
+            margin,
+        );
+        let (a, b) = match floor {
+            Some(f) => (band.start.min(f.start), band.end.max(f.end)),
+            None => (band.start, band.end),
+        };
+        p.stripe = Some((a as f32 / h, b as f32 / h));
         Some(p)
     }
 

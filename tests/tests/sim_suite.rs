@@ -12,7 +12,8 @@
 //! and a floor under today's stop count (seed 1, 500 scenes: calibrated
 //! false forward 0.7 % (2/306), false turn 1.5 % (3/194), direction 95.3 %
 //! (164/172), and stop where neither side is
-//! clearly freer 90.3 % (121/134): the issue sets no target for it, but
+//! clearly freer 88.8 % (119/134; 121 before the stripe was widened to
+//! every row the floor band allows): the issue sets no target for it, but
 //! without it direction could be bought by turning whenever blocked), so
 //! that no change makes it worse unnoticed, and that ours beats the thesis
 //! on the same scenes on the issue's three counts (the thesis never
