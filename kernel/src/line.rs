@@ -33,8 +33,9 @@
 //! usual level misses it. The steering takes such peaks for floor only
 //! where a whole gap of them lies along the floor line ([`crate::decide`]).
 //!
-//! Memory: 34 bytes per column (the open segment, the best one and the
-//! runner-up, packed: 32; the peak and its row: 2). The sums are 32-bit: a
+//! Memory: 34 bytes per column (the open segment, one array per field:
+//! 12, so that adding a row is a vectorised loop; the best and runner-up
+//! finished segments, packed: 20; the peak and its row: 2). The sums are 32-bit: a
 //! segment's Σ w is at most 255 · [`MAX_ROWS`] (20 bits, kept under the
 //! peak in one word, so that "brighter, then stronger" is one compare), and
 //! Σ w · (y − top) at most 255 · `MAX_ROWS`² / 2 < 2³¹.
@@ -82,7 +83,7 @@ pub struct ColumnPeak {
 }
 
 /// A finished segment: `key` = highest score << 24 | Σw, Σw·(y − top),
-/// rows spanned (0: none). Packed like [`Column`].
+/// rows spanned (0: none). Packed like [`Done`].
 #[derive(Clone, Copy, Default)]
 #[repr(C, packed(2))]
 struct Seg {
@@ -106,60 +107,53 @@ impl Seg {
     }
 }
 
-/// One column, packed to 2-byte alignment (32 bytes, not 36: a field is
-/// only ever read or written by value, never borrowed).
+/// A column's finished segments: the best and the runner-up so far, packed
+/// to 2-byte alignment (20 bytes; a field is only ever read or written by
+/// value, never borrowed).
 #[derive(Clone, Copy, Default)]
 #[repr(C, packed(2))]
-struct Column {
-    /// Open segment: highest score << 24 | Σw, and Σw·(y − top).
-    key: u32,
-    wy: u32,
-    /// Last row of the open segment (+1, 0 = none open).
-    last: u16,
-    /// First row of the open segment (+1, like `last`).
-    first: u16,
-    /// Best and second-best finished segments so far.
+struct Done {
     best: Seg,
     second: Seg,
 }
 
-const _: () = assert!(core::mem::size_of::<Column>() == 32);
+const _: () = assert!(core::mem::size_of::<Done>() == 20);
 
-impl Column {
-    const EMPTY: Column = Column {
-        key: 0,
-        wy: 0,
-        last: 0,
-        first: 0,
+impl Done {
+    const NONE: Done = Done {
         best: Seg::NONE,
         second: Seg::NONE,
     };
 
     #[inline]
-    fn close(&mut self) {
-        if self.last > 0 {
-            let seg = Seg {
-                key: self.key,
-                wy: self.wy,
-                rows: self.last.wrapping_sub(self.first).wrapping_add(1),
-            };
-            let (best, second) = (self.best, self.second);
-            if seg.beats(&best) {
-                self.second = best;
-                self.best = seg;
-            } else if seg.beats(&second) {
-                self.second = seg;
-            }
+    fn take(&mut self, seg: Seg) {
+        let (best, second) = (self.best, self.second);
+        if seg.beats(&best) {
+            self.second = best;
+            self.best = seg;
+        } else if seg.beats(&second) {
+            self.second = seg;
         }
-        self.key = 0;
-        self.wy = 0;
-        self.last = 0;
     }
 }
 
 /// Per-column line positions for frames up to `W` pixels wide.
+///
+/// The open segments are kept as one array per field (12 bytes a column),
+/// so that adding a row of laser pixels is a loop the compiler vectorises;
+/// the finished ones, touched only when a segment ends, beside them.
 pub struct LineProfile<const W: usize> {
-    cols: [Column; W],
+    /// Open segment per column: highest score << 24 | Σw (0 when none is
+    /// open).
+    key: [u32; W],
+    /// Σw·(y − top) of the open segment (0 when none is open).
+    wy: [u32; W],
+    /// Last row of the open segment (+1, 0 = none open).
+    last: [u16; W],
+    /// First row of the open segment (+1, like `last`).
+    first: [u16; W],
+    /// Best and second-best finished segments so far.
+    done: [Done; W],
     /// Per column, the highest score of any pixel, and its row (see
     /// [`push_peaks`](Self::push_peaks)).
     peak: Lanes<W>,
@@ -175,7 +169,11 @@ impl<const W: usize> LineProfile<W> {
     pub fn new() -> Self {
         const { assert!(W > 0 && W <= u16::MAX as usize, "W must be in 1..=65535") };
         LineProfile {
-            cols: [Column::EMPTY; W],
+            key: [0; W],
+            wy: [0; W],
+            last: [0; W],
+            first: [0; W],
+            done: [Done::NONE; W],
             peak: Lanes::ZERO,
             peak_row: Lanes::ZERO,
             width: 0,
@@ -192,9 +190,12 @@ impl<const W: usize> LineProfile<W> {
         self.top = top;
         self.gap = gap;
         self.finished = false;
-        for c in &mut self.cols[..self.width as usize] {
-            *c = Column::EMPTY;
-        }
+        let w = self.width as usize;
+        self.key[..w].fill(0);
+        self.wy[..w].fill(0);
+        self.last[..w].fill(0);
+        self.first[..w].fill(0);
+        self.done[..w].fill(Done::NONE);
         self.peak[..self.width as usize].fill(0);
         self.peak_row[..self.width as usize].fill(0);
     }
@@ -218,23 +219,53 @@ impl<const W: usize> LineProfile<W> {
             if s >= e {
                 continue;
             }
-            for (c, &v) in self.cols[s..e].iter_mut().zip(&scores[s..e]) {
-                let last = c.last;
-                if last == 0 || (stamp as u32).wrapping_sub(last as u32) > reach {
-                    if last > 0 {
-                        c.close();
+            // A column whose open segment ended more than `gap` rows ago
+            // closes it first (rare: found by one vectorised pass).
+            let gone = |l: u16| l != 0 && (stamp as u32).wrapping_sub(l as u32) > reach;
+            if self.last[s..e].iter().fold(false, |a, &l| a | gone(l)) {
+                for x in s..e {
+                    if gone(self.last[x]) {
+                        self.close(x);
                     }
-                    c.first = stamp;
                 }
+            }
+            // Every column now continues its open segment or has none, and
+            // one with none has key and Σw·y 0: the same arithmetic for
+            // both, on slices of one length (no bounds checks: vectorised).
+            let n = e - s;
+            let (key, wy) = (&mut self.key[s..e], &mut self.wy[s..e]);
+            let (last, first) = (&mut self.last[s..e], &mut self.first[s..e]);
+            let v = &scores[s..e];
+            let (key, wy, last, first) =
+                (&mut key[..n], &mut wy[..n], &mut last[..n], &mut first[..n]);
+            for i in 0..n {
+                let v = v[i];
+                first[i] = if last[i] == 0 { stamp } else { first[i] };
                 let wgt = v.saturating_sub(threshold) as u32;
                 // The peak byte: `max` with the same Σw under the new peak
                 // raises it exactly when `v` is higher. Σw stays below 2^20.
-                let key = c.key;
-                c.key = key.max((key & W_MASK) | (v as u32) << W_BITS) + wgt;
-                c.wy += wgt * dy;
-                c.last = stamp;
+                let k = key[i];
+                key[i] = k.max((k & W_MASK) | (v as u32) << W_BITS) + wgt;
+                wy[i] += wgt * dy;
+                last[i] = stamp;
             }
         }
+    }
+
+    /// Ends column `x`'s open segment, if any, into its finished ones.
+    #[inline]
+    fn close(&mut self, x: usize) {
+        let last = self.last[x];
+        if last > 0 {
+            self.done[x].take(Seg {
+                key: self.key[x],
+                wy: self.wy[x],
+                rows: last.wrapping_sub(self.first[x]).wrapping_add(1),
+            });
+        }
+        self.key[x] = 0;
+        self.wy[x] = 0;
+        self.last[x] = 0;
     }
 
     /// Takes every score of row `y` (laser or not) into each column's
@@ -288,8 +319,8 @@ impl<const W: usize> LineProfile<W> {
     /// Closes every open segment. Called once at the end of the frame.
     pub fn finish(&mut self) {
         if !self.finished {
-            for c in &mut self.cols[..self.width as usize] {
-                c.close();
+            for x in 0..self.width as usize {
+                self.close(x);
             }
             self.finished = true;
         }
@@ -303,15 +334,15 @@ impl<const W: usize> LineProfile<W> {
     /// The line in column `x`, `None` when it has no laser (or is beyond the
     /// width). Meaningful after [`finish`](Self::finish).
     pub fn at(&self, x: u16) -> Option<LinePoint> {
-        let c = self.cols.get(x as usize).filter(|_| x < self.width)?;
-        self.point(&{ c.best })
+        let d = self.done.get(x as usize).filter(|_| x < self.width)?;
+        self.point(&{ d.best })
     }
 
     /// The runner-up segment of column `x` (the second brightest), if any:
     /// where something brighter hides the line, the line may be this.
     pub fn second(&self, x: u16) -> Option<LinePoint> {
-        let c = self.cols.get(x as usize).filter(|_| x < self.width)?;
-        self.point(&{ c.second })
+        let d = self.done.get(x as usize).filter(|_| x < self.width)?;
+        self.point(&{ d.second })
     }
 
     fn point(&self, s: &Seg) -> Option<LinePoint> {
@@ -475,7 +506,84 @@ mod tests {
         assert_eq!((p.peak(0), p.peaks()), (None, &[9u8; 4][..]));
     }
 
+    /// A column's segments as the module docs define them, one row at a
+    /// time: laser rows (score above the threshold) with holes of at most
+    /// `gap` rows bridged; each keyed by its peak, then Σ (score −
+    /// threshold); the best and the runner-up, the earlier on a tie.
+    fn naive_segments(col: &[u8], top: u16, gap: u16, t: u8) -> [Option<LinePoint>; 2] {
+        // (first, last, peak, Σw, Σw·dy) of each segment, in row order.
+        let mut segs: std::vec::Vec<(usize, usize, u8, u32, u32)> = std::vec::Vec::new();
+        for (dy, &v) in col.iter().enumerate().filter(|(_, &v)| v > t) {
+            let w = (v - t) as u32;
+            match segs.last_mut() {
+                Some(s) if dy - s.1 <= gap as usize + 1 => {
+                    s.1 = dy;
+                    s.2 = s.2.max(v);
+                    s.3 += w;
+                    s.4 += w * dy as u32;
+                }
+                _ => segs.push((dy, dy, v, w, w * dy as u32)),
+            }
+        }
+        let key = |s: &(usize, usize, u8, u32, u32)| ((s.2 as u32) << 24) | s.3;
+        let mut order: std::vec::Vec<usize> = (0..segs.len()).collect();
+        // Stable: on equal keys the earlier segment stays first.
+        order.sort_by(|&a, &b| key(&segs[b]).cmp(&key(&segs[a])));
+        let point = |i: usize| {
+            let s = segs[i];
+            LinePoint {
+                row: top as f32
+                    + if s.3 == 0 {
+                        0.0
+                    } else {
+                        s.4 as f32 / s.3 as f32
+                    },
+                strength: s.3,
+                thickness: (s.1 - s.0 + 1) as u16,
+                peak: s.2,
+            }
+        };
+        [
+            order.first().map(|&i| point(i)),
+            order.get(1).map(|&i| point(i)),
+        ]
+    }
+
     proptest::proptest! {
+        /// Rows pushed as the detector pushes them (runs from the
+        /// threshold, then the row): every column's best and runner-up
+        /// segment equal the naive column scan's, whatever the runs'
+        /// lengths (the vectorised loop and its tail), gaps and ties.
+        #[test]
+        fn segments_equal_a_plain_column_scan(
+            cols in proptest::collection::vec(
+                proptest::collection::vec(
+                    proptest::prop_oneof![0u8..3, 40u8..60, proptest::strategy::Just(200u8), proptest::num::u8::ANY],
+                    12,
+                ),
+                1..40,
+            ),
+            top in 0u16..300,
+            gap in 0u16..4,
+            t in proptest::prop_oneof![proptest::strategy::Just(0u8), 1u8..80],
+        ) {
+            let w = cols.len();
+            let mut p: LineProfile<40> = LineProfile::new();
+            p.reset(w as u16, top, gap);
+            for dy in 0..12u16 {
+                let row: std::vec::Vec<u8> = cols.iter().map(|c| c[dy as usize]).collect();
+                let mut runs: heapless::Vec<Run, 40> = heapless::Vec::new();
+                crate::runs::extract(&row, t, &mut runs).unwrap();
+                p.push_row(top + dy, &row, &runs, t);
+            }
+            p.finish();
+            for (x, c) in cols.iter().enumerate() {
+                let [best, second] = naive_segments(c, top, gap, t);
+                proptest::prop_assert_eq!(p.at(x as u16), best, "column {}", x);
+                proptest::prop_assert_eq!(p.second(x as u16), second, "column {}", x);
+            }
+        }
+
         /// The branch-free update equals a plain scan of each column,
         /// whatever the scores (ties, zeros, stripes taller than a byte).
         #[test]
