@@ -220,8 +220,14 @@ impl<const W: usize> LineProfile<W> {
                 continue;
             }
             // A column whose open segment ended more than `gap` rows ago
-            // closes it first (rare: found by one vectorised pass).
-            let gone = |l: u16| l != 0 && (stamp as u32).wrapping_sub(l as u32) > reach;
+            // closes it first (rare: found by one vectorised pass). Its
+            // last row + 1 is in `1..=stamp - reach - 1`, which `l - 1`
+            // (wrapping: 0, none open, becomes the largest) tells in one
+            // unsigned 16-bit compare.
+            let limit = (stamp as u32)
+                .saturating_sub(reach + 1)
+                .min(u16::MAX as u32) as u16;
+            let gone = |l: u16| l.wrapping_sub(1) < limit;
             if self.last[s..e].iter().fold(false, |a, &l| a | gone(l)) {
                 for x in s..e {
                     if gone(self.last[x]) {
@@ -231,23 +237,23 @@ impl<const W: usize> LineProfile<W> {
             }
             // Every column now continues its open segment or has none, and
             // one with none has key and Σw·y 0: the same arithmetic for
-            // both, on slices of one length (no bounds checks: vectorised).
+            // both. Three loops of one element width each, on slices of
+            // one length: each vectorises on x86-64 and aarch64 alike (one
+            // loop over all four fields did not on aarch64).
             let n = e - s;
-            let (key, wy) = (&mut self.key[s..e], &mut self.wy[s..e]);
-            let (last, first) = (&mut self.last[s..e], &mut self.first[s..e]);
             let v = &scores[s..e];
-            let (key, wy, last, first) =
-                (&mut key[..n], &mut wy[..n], &mut last[..n], &mut first[..n]);
-            for i in 0..n {
-                let v = v[i];
-                first[i] = if last[i] == 0 { stamp } else { first[i] };
+            let (last, first) = (&mut self.last[s..e], &mut self.first[s..e]);
+            for (f, &l) in first[..n].iter_mut().zip(&last[..n]) {
+                *f = if l == 0 { stamp } else { *f };
+            }
+            last[..n].fill(stamp);
+            let (key, wy) = (&mut self.key[s..e], &mut self.wy[s..e]);
+            for ((k, w), &v) in key[..n].iter_mut().zip(&mut wy[..n]).zip(&v[..n]) {
                 let wgt = v.saturating_sub(threshold) as u32;
                 // The peak byte: `max` with the same Σw under the new peak
                 // raises it exactly when `v` is higher. Σw stays below 2^20.
-                let k = key[i];
-                key[i] = k.max((k & W_MASK) | (v as u32) << W_BITS) + wgt;
-                wy[i] += wgt * dy;
-                last[i] = stamp;
+                *k = (*k).max((*k & W_MASK) | (v as u32) << W_BITS) + wgt;
+                *w += wgt * dy;
             }
         }
     }
@@ -319,9 +325,20 @@ impl<const W: usize> LineProfile<W> {
     /// Closes every open segment. Called once at the end of the frame.
     pub fn finish(&mut self) {
         if !self.finished {
-            for x in 0..self.width as usize {
-                self.close(x);
+            let w = self.width as usize;
+            for x in 0..w {
+                let last = self.last[x];
+                if last > 0 {
+                    self.done[x].take(Seg {
+                        key: self.key[x],
+                        wy: self.wy[x],
+                        rows: last.wrapping_sub(self.first[x]).wrapping_add(1),
+                    });
+                }
             }
+            self.key[..w].fill(0);
+            self.wy[..w].fill(0);
+            self.last[..w].fill(0);
             self.finished = true;
         }
     }
