@@ -258,16 +258,22 @@ impl<const W: usize> LineProfile<W> {
         }
     }
 
+    /// Column `x`'s open segment, if it has one, as a finished one.
+    #[inline]
+    fn open_segment(&self, x: usize) -> Option<Seg> {
+        let last = self.last[x];
+        (last > 0).then(|| Seg {
+            key: self.key[x],
+            wy: self.wy[x],
+            rows: last.wrapping_sub(self.first[x]).wrapping_add(1),
+        })
+    }
+
     /// Ends column `x`'s open segment, if any, into its finished ones.
     #[inline]
     fn close(&mut self, x: usize) {
-        let last = self.last[x];
-        if last > 0 {
-            self.done[x].take(Seg {
-                key: self.key[x],
-                wy: self.wy[x],
-                rows: last.wrapping_sub(self.first[x]).wrapping_add(1),
-            });
+        if let Some(seg) = self.open_segment(x) {
+            self.done[x].take(seg);
         }
         self.key[x] = 0;
         self.wy[x] = 0;
@@ -327,13 +333,8 @@ impl<const W: usize> LineProfile<W> {
         if !self.finished {
             let w = self.width as usize;
             for x in 0..w {
-                let last = self.last[x];
-                if last > 0 {
-                    self.done[x].take(Seg {
-                        key: self.key[x],
-                        wy: self.wy[x],
-                        rows: last.wrapping_sub(self.first[x]).wrapping_add(1),
-                    });
+                if let Some(seg) = self.open_segment(x) {
+                    self.done[x].take(seg);
                 }
             }
             self.key[..w].fill(0);

@@ -21,18 +21,18 @@ fn the_samples_with_the_band_from_the_rig() {
     check(&["--rig", "140:45:400", "--floor-tilt", "1.15:1.72"]);
 }
 
-fn check(extra: &[&str]) {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
-    let samples = root.join("samples");
+fn samples() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("..")
+        .join("samples")
+}
+
+/// `replay` on the samples as the README runs it, with `stripe` and
+/// `extra` options: its stderr and its JSON lines.
+fn replay(stripe: &str, extra: &[&str]) -> (String, Vec<serde_json::Value>) {
+    let samples = samples();
     let out = Command::new(env!("CARGO_BIN_EXE_laserline"))
-        .args([
-            "replay",
-            "--nearer",
-            "down",
-            "--stripe",
-            "0.74:0.86",
-            "--floor",
-        ])
+        .args(["replay", "--nearer", "down", "--stripe", stripe, "--floor"])
         .arg(samples.join("floor.json"))
         .args(extra)
         .arg(&samples)
@@ -43,15 +43,20 @@ fn check(extra: &[&str]) {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let truth: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(samples.join("truth.json")).unwrap())
-            .unwrap();
-    let frames = truth["frames"].as_array().unwrap();
-    let lines: Vec<serde_json::Value> = String::from_utf8(out.stdout)
+    let lines = String::from_utf8(out.stdout)
         .unwrap()
         .lines()
         .map(|l| serde_json::from_str(l).unwrap())
         .collect();
+    (String::from_utf8(out.stderr).unwrap(), lines)
+}
+
+fn check(extra: &[&str]) {
+    let (_, lines) = replay("0.74:0.86", extra);
+    let truth: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(samples().join("truth.json")).unwrap())
+            .unwrap();
+    let frames = truth["frames"].as_array().unwrap();
     assert_eq!(lines.len(), frames.len(), "one line per sample frame");
     for (l, t) in lines.iter().zip(frames) {
         let file = t["file"].as_str().unwrap();
@@ -72,33 +77,12 @@ fn check(extra: &[&str]) {
 /// height either side. The frames then get what the README's stripe gives.
 #[test]
 fn a_stripe_too_narrow_for_the_floor_band_is_widened() {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
-    let samples = root.join("samples");
-    let run = |stripe: &str| {
-        let out = Command::new(env!("CARGO_BIN_EXE_laserline"))
-            .args(["replay", "--nearer", "down", "--stripe", stripe, "--floor"])
-            .arg(samples.join("floor.json"))
-            .arg(&samples)
-            .output()
-            .expect("run laserline");
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let lines: Vec<serde_json::Value> = String::from_utf8(out.stdout)
-            .unwrap()
-            .lines()
-            .map(|l| serde_json::from_str(l).unwrap())
-            .collect();
-        (String::from_utf8(out.stderr).unwrap(), lines)
-    };
-    let (err, narrow) = run("0.80:0.82");
+    let (err, narrow) = replay("0.80:0.82", &[]);
     assert!(
         err.contains("stripe rows 192..197 widened to 167..217"),
         "{err}"
     );
-    let (_, readme) = run("0.74:0.86");
+    let (_, readme) = replay("0.74:0.86", &[]);
     assert_eq!(narrow.len(), readme.len());
     for (n, r) in narrow.iter().zip(&readme) {
         assert_eq!(n["stripe"], serde_json::json!([167, 217]), "{n}");
