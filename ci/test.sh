@@ -82,8 +82,11 @@ cargo test --workspace
 step "kernel for baseline x86-64 (SSE2 paths)"
 # The workspace builds for x86-64-v2 (.cargo/config.toml); RUSTFLAGS
 # replaces those flags, so this builds the SSE2-only paths an older CPU
-# (or cargo-fuzz) takes, lint-clean, and runs the kernel's tests on them.
-RUSTFLAGS="-D warnings" CARGO_TARGET_DIR="$root/target/sse2" cargo test -q -p laserline-kernel --release
+# (or cargo-fuzz) takes, lint-clean, and runs the kernel's unit and
+# property tests on them (not the doc examples: they show the API, ran in
+# the step above, and the unit and property tests are what compare the
+# SSE2 paths with the scalar reference).
+RUSTFLAGS="-D warnings" CARGO_TARGET_DIR="$root/target/sse2" cargo test -q -p laserline-kernel --release --lib --tests
 
 step "OpenCV oracle"
 cargo build -q --release -p laserline
