@@ -35,8 +35,8 @@
 //!
 //! Memory: 34 bytes per column (the open segment, one array per field:
 //! 12, so that adding a row is a vectorised loop; the best and runner-up
-//! finished segments, packed: 20; the peak and its row: 2). The sums are 32-bit: a
-//! segment's Σ w is at most 255 · [`MAX_ROWS`] (20 bits, kept under the
+//! finished segments, packed: 20; the peak and its row: 2). The sums are
+//! 32-bit: a segment's Σ w is at most 255 · [`MAX_ROWS`] (20 bits, kept under the
 //! peak in one word, so that "brighter, then stronger" is one compare), and
 //! Σ w · (y − top) at most 255 · `MAX_ROWS`² / 2 < 2³¹.
 //! [`Config::validate`](crate::Config::validate)

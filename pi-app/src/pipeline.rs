@@ -98,6 +98,8 @@ pub struct Pipeline {
     laser_off: Option<LaserOff>,
     ranger: Option<Ranger>,
     floor: Option<laserline::floor::Floor>,
+    /// The last stripe widened for `--floor` that stderr was told of.
+    widened: Option<Span>,
 }
 
 impl Pipeline {
@@ -131,6 +133,7 @@ impl Pipeline {
             laser_off,
             ranger,
             floor,
+            widened: None,
         })
     }
 
@@ -203,7 +206,10 @@ impl Pipeline {
                         let s = cfg.stripe;
                         if need.start < s.start || need.end > s.end {
                             cfg.stripe = Span::new(s.start.min(need.start), s.end.max(need.end));
-                            if self.size.is_none() {
+                            // Once per stripe: at the first frame, and again
+                            // when `--stripe auto` has found its band.
+                            if self.widened != Some(cfg.stripe) {
+                                self.widened = Some(cfg.stripe);
                                 eprintln!(
                                     "laserline: --floor: the floor may take rows {}..{}: stripe rows {}..{} widened to {}..{}",
                                     need.start, need.end, s.start, s.end, cfg.stripe.start, cfg.stripe.end

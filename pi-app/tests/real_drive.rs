@@ -163,4 +163,15 @@ fn real_drive_calibrated_on_half_the_clear_frames() {
     let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let stripe = j["stripe_fractions"].as_str().unwrap().to_string();
     check(&["--stripe", &stripe, "--floor", floor.to_str().unwrap()]);
+    // With the band found from the frames instead: once found, it is
+    // widened to every row the floor band allows, said once on stderr.
+    check(&["--stripe", "auto", "--floor", floor.to_str().unwrap()]);
+    let out = Command::new(env!("CARGO_BIN_EXE_laserline"))
+        .args(["replay", "--stripe", "auto", "--floor"])
+        .arg(&floor)
+        .arg(&dir)
+        .output()
+        .expect("run laserline");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.matches("widened to").count(), 1, "{err}");
 }
