@@ -52,8 +52,8 @@ pub const fn max_runs(width: usize) -> usize {
 ///
 /// `scores.len()` must be at most `u16::MAX`; longer rows are cut there.
 ///
-/// Rows go in blocks of 64 pixels. A block without laser, which is most of
-/// a stripe, costs its maximum and one compare. Any other block becomes a
+/// Rows go in blocks of 64 pixels. Two blocks without laser, which is most
+/// of a stripe, cost their maximum and one compare. Any other block becomes a
 /// 64-bit mask (bit `i` set when pixel `i` is laser) in which each run costs
 /// two `trailing_zeros`, whatever its length: a row of salt-and-pepper
 /// noise is not a per-pixel loop.
@@ -64,13 +64,25 @@ pub fn extract<const R: usize>(
 ) -> Result<(), RunOverflow> {
     out.clear();
     let scores = &scores[..scores.len().min(u16::MAX as usize)];
-    let mut blocks = scores.chunks_exact(64);
     // Start of the run still open at the end of the last block.
     let mut open: Option<usize> = None;
     let mut x0 = 0usize;
+    // Most blocks hold no laser: a few vector `max` instructions over two
+    // blocks at a time tell, before any mask is built (one horizontal
+    // maximum per 128 pixels: on aarch64 it is the slow part).
+    let mut pairs = scores.chunks_exact(128);
+    for pair in &mut pairs {
+        if open.is_none() && block_max(pair) <= threshold {
+            x0 += 128;
+            continue;
+        }
+        for block in pair.chunks_exact(64) {
+            runs_of_mask(mask64(block, threshold), x0, 64, &mut open, out)?;
+            x0 += 64;
+        }
+    }
+    let mut blocks = pairs.remainder().chunks_exact(64);
     for block in &mut blocks {
-        // Most blocks hold no laser: a few vector `max` instructions
-        // tell, before any mask is built.
         if open.is_none() && block_max(block) <= threshold {
             x0 += 64;
             continue;
