@@ -1432,12 +1432,10 @@ impl PriorBand {
             return None;
         }
         let m = libm::fabsf(margin);
-        let top = libm::floorf(lo - m).clamp(0.0, height as f32) as u16;
+        // At most the last row (so that `top + 1` cannot overflow).
+        let top = libm::floorf(lo - m).clamp(0.0, (height - 1) as f32) as u16;
         let bottom = libm::ceilf(hi + 1.0 + m).clamp(0.0, height as f32) as u16;
-        Some(Span::new(
-            top.min(height.saturating_sub(1)),
-            bottom.max(top + 1).min(height),
-        ))
+        Some(Span::new(top, bottom.max(top + 1).min(height)))
     }
 }
 
@@ -2217,6 +2215,9 @@ mod tests {
         assert_eq!((s.start, s.end), (459, 480));
         let s = band.floor_rows(640, 480, |_| Some(900.0), 0.0).unwrap();
         assert_eq!((s.start, s.end), (479, 480));
+        // The tallest frame, the floor below it: its last row, no overflow.
+        let s = band.floor_rows(640, u16::MAX, |_| Some(1e9), 0.0).unwrap();
+        assert_eq!((s.start, s.end), (u16::MAX - 1, u16::MAX));
         // Nothing known, no width, no height, or a band that is not a number.
         assert_eq!(band.floor_rows(640, 480, |_| None, 0.0), None);
         assert_eq!(band.floor_rows(0, 480, |_| Some(3.0), 0.0), None);
