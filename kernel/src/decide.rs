@@ -1410,7 +1410,8 @@ impl PriorBand {
         prior: impl Fn(u16) -> Option<f32>,
         margin: f32,
     ) -> Option<Span> {
-        if !(self.middle.is_finite() && self.ends.is_finite() && margin.is_finite()) {
+        if height == 0 || !(self.middle.is_finite() && self.ends.is_finite() && margin.is_finite())
+        {
             return None;
         }
         let mid = (width.checked_sub(1)? as f32) / 2.0;
@@ -1426,9 +1427,6 @@ impl PriorBand {
             hi = hi.max(r + d);
         }
         if lo > hi {
-            return None;
-        }
-        if height == 0 {
             return None;
         }
         let m = libm::fabsf(margin);

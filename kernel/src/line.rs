@@ -196,8 +196,8 @@ impl<const W: usize> LineProfile<W> {
         self.last[..w].fill(0);
         self.first[..w].fill(0);
         self.done[..w].fill(Done::NONE);
-        self.peak[..self.width as usize].fill(0);
-        self.peak_row[..self.width as usize].fill(0);
+        self.peak[..w].fill(0);
+        self.peak_row[..w].fill(0);
     }
 
     /// Adds the laser pixels of row `y`: `runs` over `scores`, each weighted
@@ -214,20 +214,20 @@ impl<const W: usize> LineProfile<W> {
         // Rows come in increasing order, so `stamp > last` for an open
         // segment; u32 so that a gap near u16::MAX cannot wrap.
         let reach = self.gap as u32 + 1;
+        // A column whose open segment ended more than `gap` rows ago closes
+        // it first (rare: found by one vectorised pass per run). Its last
+        // row + 1 is in `1..=stamp - reach - 1`, which `l - 1` (wrapping:
+        // 0, none open, becomes the largest) tells in one unsigned 16-bit
+        // compare.
+        let limit = (stamp as u32)
+            .saturating_sub(reach + 1)
+            .min(u16::MAX as u32) as u16;
+        let gone = |l: u16| l.wrapping_sub(1) < limit;
         for run in runs {
             let (s, e) = (run.start as usize, (run.end as usize).min(w));
             if s >= e {
                 continue;
             }
-            // A column whose open segment ended more than `gap` rows ago
-            // closes it first (rare: found by one vectorised pass). Its
-            // last row + 1 is in `1..=stamp - reach - 1`, which `l - 1`
-            // (wrapping: 0, none open, becomes the largest) tells in one
-            // unsigned 16-bit compare.
-            let limit = (stamp as u32)
-                .saturating_sub(reach + 1)
-                .min(u16::MAX as u32) as u16;
-            let gone = |l: u16| l.wrapping_sub(1) < limit;
             if self.last[s..e].iter().fold(false, |a, &l| a | gone(l)) {
                 for x in s..e {
                     if gone(self.last[x]) {
@@ -237,18 +237,16 @@ impl<const W: usize> LineProfile<W> {
             }
             // Every column now continues its open segment or has none, and
             // one with none has key and Σw·y 0: the same arithmetic for
-            // both. Three loops of one element width each, on slices of
-            // one length: each vectorises on x86-64 and aarch64 alike (one
-            // loop over all four fields did not on aarch64).
-            let n = e - s;
-            let v = &scores[s..e];
+            // both. Three loops of one element width each: each vectorises
+            // on x86-64 and aarch64 alike (one loop over all four fields
+            // did not on aarch64).
             let (last, first) = (&mut self.last[s..e], &mut self.first[s..e]);
-            for (f, &l) in first[..n].iter_mut().zip(&last[..n]) {
+            for (f, &l) in first.iter_mut().zip(&*last) {
                 *f = if l == 0 { stamp } else { *f };
             }
-            last[..n].fill(stamp);
+            last.fill(stamp);
             let (key, wy) = (&mut self.key[s..e], &mut self.wy[s..e]);
-            for ((k, w), &v) in key[..n].iter_mut().zip(&mut wy[..n]).zip(&v[..n]) {
+            for ((k, w), &v) in key.iter_mut().zip(wy.iter_mut()).zip(&scores[s..e]) {
                 let wgt = v.saturating_sub(threshold) as u32;
                 // The peak byte: `max` with the same Σw under the new peak
                 // raises it exactly when `v` is higher. Σw stays below 2^20.

@@ -67,35 +67,43 @@ pub fn extract<const R: usize>(
     // Start of the run still open at the end of the last block.
     let mut open: Option<usize> = None;
     let mut x0 = 0usize;
-    // Most blocks hold no laser: a few vector `max` instructions over two
-    // blocks at a time tell, before any mask is built (one horizontal
-    // maximum per 128 pixels: on aarch64 it is the slow part).
+    // Two blocks at a time (one horizontal maximum per 128 pixels: on
+    // aarch64 it is the slow part), then the odd last block.
     let mut pairs = scores.chunks_exact(128);
     for pair in &mut pairs {
-        if open.is_none() && block_max(pair) <= threshold {
-            x0 += 128;
-            continue;
-        }
-        for block in pair.chunks_exact(64) {
-            runs_of_mask(mask64(block, threshold), x0, 64, &mut open, out)?;
-            x0 += 64;
-        }
+        blocks_of(pair, threshold, &mut x0, &mut open, out)?;
     }
-    let mut blocks = pairs.remainder().chunks_exact(64);
-    for block in &mut blocks {
-        if open.is_none() && block_max(block) <= threshold {
-            x0 += 64;
-            continue;
-        }
-        runs_of_mask(mask64(block, threshold), x0, 64, &mut open, out)?;
-        x0 += 64;
-    }
-    let tail = blocks.remainder();
+    let rest = pairs.remainder();
+    let whole = rest.len() - rest.len() % 64;
+    blocks_of(&rest[..whole], threshold, &mut x0, &mut open, out)?;
+    let tail = &rest[whole..];
     if !tail.is_empty() {
         runs_of_mask(mask(tail, threshold), x0, tail.len(), &mut open, out)?;
     }
     if let Some(s) = open {
         push(out, s, scores.len())?;
+    }
+    Ok(())
+}
+
+/// The runs of `blocks` (whole 64-pixel blocks at `x0`, which moves past
+/// them). Most blocks hold no laser: a few vector `max` instructions over
+/// all of them tell, before any mask is built.
+#[inline(always)]
+fn blocks_of<const R: usize>(
+    blocks: &[u8],
+    threshold: u8,
+    x0: &mut usize,
+    open: &mut Option<usize>,
+    out: &mut Vec<Run, R>,
+) -> Result<(), RunOverflow> {
+    if open.is_none() && block_max(blocks) <= threshold {
+        *x0 += blocks.len();
+        return Ok(());
+    }
+    for block in blocks.chunks_exact(64) {
+        runs_of_mask(mask64(block, threshold), *x0, 64, open, out)?;
+        *x0 += 64;
     }
     Ok(())
 }
