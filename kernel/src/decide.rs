@@ -929,14 +929,21 @@ fn fit_floor(
             };
         }
         let (_, main) = top?;
-        // Support of `c` among the columns `main` does not explain: the
-        // floor beside a wide obstacle, not a piece of a tilted floor line.
+        // Support of `c` among the columns `main` does not explain, on the
+        // side of `main` that `c` takes in the middle: the floor beside a
+        // wide obstacle (farther than the obstacle's line where it is
+        // seen) or around a hole (nearer), not a piece of a tilted floor
+        // line, nor an obstacle beside the floor that a line crossing the
+        // floor's happens to meet (nearer than the floor there).
         let own = |c: &FloorLine| {
+            let up = c.row(mid) < main.row(mid);
             (0..width)
                 .filter(|&x| {
                     rel(x).is_some_and(|r| {
+                        let d = r - main.row(x as f32);
                         libm::fabsf(r - c.row(x as f32)) <= tol
-                            && libm::fabsf(r - main.row(x as f32)) > tol
+                            && libm::fabsf(d) > tol
+                            && (d < 0.0) == up
                     })
                 })
                 .count()
@@ -1901,6 +1908,36 @@ mod tests {
         let v = raw_verdict(&f, &mut calibrated(31.0, 4.5));
         assert_eq!(v.decision, Decision::Forward, "{v:?}");
         assert_eq!(v.gaps.first().map(|g| g.kind), Some(GapKind::Hole), "{v:?}");
+    }
+
+    #[test]
+    fn a_box_beside_a_tilted_floor_does_not_make_the_calibrated_row_floor() {
+        // Calibrated at row 32 (the line's centre), within 8 rows. This
+        // frame is pitched and rolled: the floor runs from row 21 to 35,
+        // 4 rows nearer than the calibration in the middle, and a box at
+        // the right end brings the line to row 31, back near the
+        // calibrated row. The calibrated row is farther than the floor in
+        // the middle and closer to the calibration, with support of its
+        // own (the box): but that support is nearer than the floor where
+        // it is, so it is an obstacle on the floor, not the floor beside
+        // one.
+        let f = frame(|x| {
+            Some(if x >= 185 {
+                30
+            } else {
+                (20.0 + 14.0 * x as f32 / 199.0).round() as usize
+            })
+        });
+        let v = raw_verdict(&f, &mut calibrated(32.0, 8.0));
+        assert_eq!(v.decision, Decision::Forward, "{v:?}");
+        assert_eq!(
+            v.gaps
+                .iter()
+                .map(|g| (g.left, g.kind))
+                .collect::<std::vec::Vec<_>>(),
+            [(185, GapKind::Obstacle)],
+            "{v:?}"
+        );
     }
 
     #[test]
