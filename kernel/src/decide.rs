@@ -326,7 +326,11 @@ enum Class {
 ///    calibration has support of its own (the floor beside a wide box), or
 ///    another one has support of its own on both sides of everything the
 ///    best one explains, and is farther (the floor around a box) or closer
-///    to the calibration (the floor around a hole).
+///    to the calibration (the floor around a hole). Support of its own
+///    lies on the side of the best line that the other takes in the
+///    middle; lines through points two thirds of the width apart (the
+///    floor on both sides of a wide box, rolled) compete only as such
+///    others.
 /// 3. **Columns** are floor (within the tolerance of the floor line, or
 ///    with the column's runner-up segment on it, at least half as bright),
 ///    obstacle (nearer), hole (farther) or missing (a hole, never driven
@@ -851,12 +855,24 @@ fn fit_floor(
     };
     let mut cands: heapless::Vec<(usize, FloorLine), { CANDIDATES as usize * 3 + 1 }> =
         heapless::Vec::new();
+    // With a prior: lines through pairs two thirds of the width apart, so
+    // that the floor on both sides of a box a third of the view or wider is
+    // a candidate of its own. They are only ever the floor *around*
+    // something the best line explains, never that best line: at that span
+    // a line within the roll's band also bridges a box's flat line and the
+    // floor beyond it, a few rows apart, and takes both for floor.
+    let mut bridges: heapless::Vec<(usize, FloorLine), { CANDIDATES as usize / 2 }> =
+        heapless::Vec::new();
     let mut best = 0usize;
-    let mut consider = |corr: FloorLine| {
+    let mut consider = |corr: FloorLine, bridge: bool| {
         if band_ok(&corr) {
             let n = count(&corr);
-            best = best.max(n);
-            let _ = cands.push((n, corr));
+            if bridge {
+                let _ = bridges.push((n, corr));
+            } else {
+                best = best.max(n);
+                let _ = cands.push((n, corr));
+            }
         }
     };
     let find = |from: u16| (from..width.min(from + step)).find_map(|x| rel(x).map(|r| (x, r)));
@@ -877,19 +893,29 @@ fn fit_floor(
             if libm::fabsf(b) > 0.35 {
                 continue; // steeper than any floor line a level camera sees
             }
-            consider(FloorLine::straight(ra - b * xa as f32, b));
+            consider(FloorLine::straight(ra - b * xa as f32, b), false);
         }
         // With a prior: the calibrated floor moved up or down through one
-        // point (pitch alone), so that a short stretch of floor suffices.
+        // point (pitch alone), so that a short stretch of floor suffices;
+        // and the bridges.
         if prior.is_some() {
             if let Some((_, ra)) = find(x0) {
-                consider(FloorLine::straight(ra, 0.0));
+                consider(FloorLine::straight(ra, 0.0), false);
+            }
+            let x1 = x0 as u32 + 2 * span as u32;
+            if x1 < width as u32 {
+                if let (Some((xa, ra)), Some((xb, rb))) = (find(x0), find(x1 as u16)) {
+                    let b = (rb - ra) / (xb as f32 - xa as f32);
+                    if libm::fabsf(b) <= 0.35 {
+                        consider(FloorLine::straight(ra - b * xa as f32, b), true);
+                    }
+                }
             }
         }
         x0 += step;
     }
     if prior.is_some() {
-        consider(FloorLine::straight(0.0, 0.0));
+        consider(FloorLine::straight(0.0, 0.0), false);
     }
     let min_floor = ((p.min_line * width as f32) as usize).max(2).min(n_usable);
     // Without a prior, the floor is what most of the line agrees on: lines
@@ -949,7 +975,7 @@ fn fit_floor(
                 .count()
         };
         let mut pick = main;
-        for &(n, c) in cands.iter() {
+        for &(n, c) in cands.iter().chain(&bridges) {
             if n >= good && farther(&c, &main) && dev(&c) < dev(&pick) && own(&c) >= good {
                 pick = c;
             }
@@ -972,7 +998,7 @@ fn fit_floor(
                     && (last.saturating_add(1)..width).filter(on).count() >= good
             };
             let mut most = 0usize;
-            for &(n, c) in cands.iter() {
+            for &(n, c) in cands.iter().chain(&bridges) {
                 // Farther: the floor around a box. Nearer and closer to the
                 // calibration: the floor around a hole.
                 let side = farther(&c, &main) || dev(&c) + tol < dev(&main);
@@ -1936,6 +1962,35 @@ mod tests {
                 .map(|g| (g.left, g.kind))
                 .collect::<std::vec::Vec<_>>(),
             [(185, GapKind::Obstacle)],
+            "{v:?}"
+        );
+    }
+
+    #[test]
+    fn rolled_floor_on_both_sides_of_a_wide_box_is_the_floor() {
+        // Calibrated at the box's row (21, the line's centre), within 13
+        // rows. The robot is pitched and rolled: the floor runs from row
+        // 29 to 37 on both sides of a box over 45..155 that brings the
+        // line back to the calibrated row. No line through two points a
+        // third of the width apart lies on the floor, and no flat shift
+        // of the calibration explains both sides: only a line through
+        // points two thirds apart does.
+        let f = frame(|x| {
+            Some(if (45..155).contains(&x) {
+                20
+            } else {
+                (28.0 + 8.0 * x as f32 / 199.0).round() as usize
+            })
+        });
+        let v = raw_verdict(&f, &mut calibrated(21.0, 13.0));
+        assert!(v.corridor_blocked, "{v:?}");
+        assert_eq!(v.decision, Decision::Stop, "{v:?}");
+        assert_eq!(
+            v.gaps
+                .iter()
+                .map(|g| (g.left, g.right, g.kind))
+                .collect::<std::vec::Vec<_>>(),
+            [(45, 155, GapKind::Obstacle)],
             "{v:?}"
         );
     }
