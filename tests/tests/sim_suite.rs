@@ -10,7 +10,8 @@
 //! scenes with a clearly freer side. They are printed with the table, met
 //! or not. What is asserted is the issue's targets, which this seed meets,
 //! and a floor under today's stop count (seed 1, 500 scenes: calibrated
-//! false forward 0.7 % (2/306), false turn 1.5 % (3/194), direction 95.3 %
+//! false forward 0.7 % (2/306), false turn 1.0 % (2/194; 3 before a candidate
+//! floor's own support had to lie on its side of the best line), direction 95.3 %
 //! (164/172), and stop where neither side is
 //! clearly freer 88.8 % (119/134; 121 before the stripe was widened to
 //! every row the floor band allows): the issue sets no target for it, but
