@@ -281,6 +281,17 @@ pub struct SteeringParams {
     /// with the automatic threshold only: with a fixed one only the
     /// runner-ups count. Default `true`.
     pub faint_floor: bool,
+    /// A box whose face stands within the floor tolerance of the floor line
+    /// (at the line's own distance) moves the line by less than the
+    /// tolerance, but as a step: a stretch of at least `min_gap` columns
+    /// nearer than the floor line by at least this fraction of the
+    /// tolerance, and by three times the floor columns' own scatter about
+    /// it, with the floor beyond both ends back within half of that, is an
+    /// obstacle. A tilted or bowed floor drifts; it does not step. 0 turns
+    /// it off. Default 0.4: over 3600 simulated scenes (seeds 1–6,
+    /// calibrated), false forwards 44 → 39, false turns 34 → 35
+    /// (a distractor merged with the line over 18 columns).
+    pub min_step: f32,
 }
 
 impl Default for SteeringParams {
@@ -295,6 +306,7 @@ impl Default for SteeringParams {
             nearer_is_up: true,
             hysteresis: None,
             faint_floor: true,
+            min_step: 0.4,
         }
     }
 }
@@ -334,7 +346,9 @@ enum Class {
 /// 3. **Columns** are floor (within the tolerance of the floor line, or
 ///    with the column's runner-up segment on it, at least half as bright),
 ///    obstacle (nearer), hole (farther) or missing (a hole, never driven
-///    into, unless step 4 finds a faint line there).
+///    into, unless step 4 finds a faint line there). A stretch of floor
+///    columns that steps nearer than the floor line and back, by less than
+///    the tolerance, is obstacle ([`SteeringParams::min_step`]).
 /// 4. **Gaps** are stretches of non-floor columns wider than `min_gap`.
 ///    A stretch is floor when the line goes on through it along the floor
 ///    line: at least three quarters of its columns show it, at a mean
@@ -665,8 +679,18 @@ impl<const W: usize> Steering<W> {
             }
             self.class[x as usize] = c;
         }
-        // 4. gaps, ignoring specks narrower than min_gap
         let min_gap = libm::ceilf(p.min_gap * w as f32).max(2.0) as u16;
+        if p.min_step > 0.0 {
+            floor_cols -= raised_steps(
+                &mut self.class[..w],
+                rows,
+                floor_rows,
+                p.min_step * tol,
+                min_gap,
+                p.nearer_is_up,
+            );
+        }
+        // 4. gaps, ignoring specks narrower than min_gap
         let mut gaps: heapless::Vec<Gap, MAX_GAPS> = heapless::Vec::new();
         let (mut blocked_cols, mut free_l, mut free_r) = (0u32, 0u32, 0u32);
         let centre = (cfg.corridor.start + cfg.corridor.end) / 2;
@@ -775,6 +799,111 @@ impl<const W: usize> Steering<W> {
             gaps,
         }
     }
+}
+
+/// How many σ of the floor columns' scatter a step must reach
+/// ([`SteeringParams::min_step`]).
+const STEP_SIGMAS: f32 = 3.0;
+
+/// Marks as nearer the floor columns of every stretch at least `min_len`
+/// wide whose line lies nearer than the floor line by at least `step` rows
+/// (and [`STEP_SIGMAS`] times the floor columns' scatter), with a step at
+/// both ends: the floor columns beyond each end (up to eight) lie within
+/// half of it, or a gap or the frame's edge is there (not both). Returns
+/// how many columns it marked. See [`SteeringParams::min_step`].
+fn raised_steps(
+    class: &mut [Class],
+    rows: &[f32],
+    floor: &[f32],
+    step: f32,
+    min_len: u16,
+    nearer_is_up: bool,
+) -> usize {
+    let w = class.len();
+    let near = |x: usize| -> Option<f32> {
+        if class[x] != Class::Floor {
+            return None;
+        }
+        let d = rows[x] - floor[x];
+        Some(if nearer_is_up { -d } else { d })
+    };
+    // Median nearer-displacement of up to 8 floor columns from `from`
+    // walking by `dir`; None when there are none (a gap or the frame's end).
+    let outside = |from: isize, dir: isize| -> Option<f32> {
+        let mut v = [0f32; 8];
+        let mut n = 0;
+        let mut x = from;
+        let mut seen = 0;
+        while x >= 0 && (x as usize) < w && seen < 12 && n < 8 {
+            match near(x as usize) {
+                Some(d) => {
+                    v[n] = d;
+                    n += 1;
+                }
+                None if class[x as usize] != Class::Floor => break,
+                None => {}
+            }
+            seen += 1;
+            x += dir;
+        }
+        if n == 0 {
+            return None;
+        }
+        let v = &mut v[..n];
+        v.sort_unstable_by(|a, b| a.partial_cmp(b).unwrap_or(core::cmp::Ordering::Equal));
+        Some(v[n / 2])
+    };
+    // The floor columns' scatter about the floor line (σ from the median
+    // absolute residual, in 1/20-row bins): a step must stand out of it.
+    let mut bins = [0u16; 128];
+    let mut n_floor = 0u32;
+    for x in 0..w {
+        if let Some(d) = near(x) {
+            let b = ((libm::fabsf(d) * 20.0) as usize).min(127);
+            bins[b] = bins[b].saturating_add(1);
+            n_floor += 1;
+        }
+    }
+    let mut acc = 0u32;
+    let mut med = 127usize;
+    for (i, &c) in bins.iter().enumerate() {
+        acc += c as u32;
+        if 2 * acc >= n_floor {
+            med = i;
+            break;
+        }
+    }
+    let sigma = 1.4826 * (med as f32 + 0.5) / 20.0;
+    let step = step.max(STEP_SIGMAS * sigma);
+    let mut found: heapless::Vec<(usize, usize), 32> = heapless::Vec::new();
+    let mut x = 0;
+    while x < w {
+        if !near(x).is_some_and(|d| d >= step) {
+            x += 1;
+            continue;
+        }
+        let s = x;
+        while x < w && near(x).is_some_and(|d| d >= step) {
+            x += 1;
+        }
+        if (x - s) < min_len as usize {
+            continue;
+        }
+        let before = outside(s as isize - 1, -1);
+        let after = outside(x as isize, 1);
+        let low = |o: Option<f32>| o.is_none_or(|d| d < step / 2.0);
+        if low(before) && low(after) && (before.is_some() || after.is_some()) {
+            let _ = found.push((s, x));
+        }
+    }
+    let mut moved = 0;
+    for &(s, e) in &found {
+        for c in &mut class[s..e] {
+            *c = Class::Near;
+        }
+        moved += e - s;
+    }
+    moved
 }
 
 /// Share of a gap's columns whose peaks must lie on the floor line for the
@@ -1643,6 +1772,51 @@ mod tests {
         assert_eq!((v.decision, v.reason), (Decision::Forward, Reason::Clear));
         assert!(v.line_coverage > 0.95);
         assert!(v.gaps.is_empty());
+    }
+
+    #[test]
+    fn a_box_face_within_the_tolerance_is_an_obstacle_by_its_steps() {
+        // Calibrated at row 31 (the line's centre). The line two rows
+        // nearer (up) over 80..120: within the floor tolerance (2 rows),
+        // but a step up and back down on a floor exactly on its line.
+        let steer = |min_step: f32| {
+            let mut st = Steering::new(SteeringParams {
+                min_step,
+                ..SteeringParams::default()
+            });
+            st.set_prior(W as u16, |_| Some(31.0), PriorBand::uniform(3.0))
+                .unwrap();
+            st
+        };
+        let on = || steer(SteeringParams::default().min_step);
+        let f = frame(|x| Some(if (80..120).contains(&x) { 28 } else { 30 }));
+        let v = raw_verdict(&f, &mut on());
+        assert!(v.corridor_blocked, "{v:?}");
+        assert_eq!(
+            v.gaps
+                .iter()
+                .map(|g| (g.left, g.right, g.kind))
+                .collect::<std::vec::Vec<_>>(),
+            [(80, 120, GapKind::Obstacle)],
+            "{v:?}"
+        );
+        // Off, it is floor; a step farther (a dip) is not taken either.
+        let v = raw_verdict(&f, &mut steer(0.0));
+        assert_eq!(v.decision, Decision::Forward, "{v:?}");
+        let dip = frame(|x| Some(if (80..120).contains(&x) { 32 } else { 30 }));
+        assert_eq!(raw_verdict(&dip, &mut on()).decision, Decision::Forward);
+        // On a floor whose line scatters by a row from column to column
+        // (smooth only beside the stretch), the same step does not stand
+        // out of the scatter.
+        let rough = frame(|x| {
+            Some(match x {
+                80..120 => 28,
+                70..80 | 120..130 => 30,
+                _ => 29 + 2 * (x % 2),
+            })
+        });
+        let v = raw_verdict(&rough, &mut on());
+        assert_eq!(v.decision, Decision::Forward, "{v:?}");
     }
 
     #[test]
