@@ -13,8 +13,9 @@
 //! false forward 0.7 % (2/306), false turn 1.0 % (2/194; 3 before a candidate
 //! floor's own support had to lie on its side of the best line), direction 95.3 %
 //! (164/172), and stop where neither side is
-//! clearly freer 88.8 % (119/134; 121 before the stripe was widened to
-//! every row the floor band allows): the issue sets no target for it, but
+//! clearly freer 88.1 % (118/134; 121 before the stripe was widened to
+//! every row the floor band allows, 119 before a box face's steps within
+//! the floor tolerance made it an obstacle): the issue sets no target for it, but
 //! without it direction could be bought by turning whenever blocked), so
 //! that no change makes it worse unnoticed, and that ours beats the thesis
 //! on the same scenes on the issue's three counts (the thesis never
