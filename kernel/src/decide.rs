@@ -1760,6 +1760,11 @@ mod tests {
         steering.decide(d.profile(), &s, &c)
     }
 
+    /// The verdict's gaps as (left, right, kind).
+    fn spans(v: &Verdict) -> std::vec::Vec<(u16, u16, GapKind)> {
+        v.gaps.iter().map(|g| (g.left, g.right, g.kind)).collect()
+    }
+
     fn decide_frame(f: &[u8]) -> Verdict {
         verdict_of(f, &mut Steering::new(SteeringParams::default()))
     }
@@ -1792,14 +1797,7 @@ mod tests {
         let f = frame(|x| Some(if (80..120).contains(&x) { 28 } else { 30 }));
         let v = raw_verdict(&f, &mut on());
         assert!(v.corridor_blocked, "{v:?}");
-        assert_eq!(
-            v.gaps
-                .iter()
-                .map(|g| (g.left, g.right, g.kind))
-                .collect::<std::vec::Vec<_>>(),
-            [(80, 120, GapKind::Obstacle)],
-            "{v:?}"
-        );
+        assert_eq!(spans(&v), [(80, 120, GapKind::Obstacle)], "{v:?}");
         // Off, it is floor; a step farther (a dip) is not taken either.
         let v = raw_verdict(&f, &mut steer(0.0));
         assert_eq!(v.decision, Decision::Forward, "{v:?}");
@@ -2159,14 +2157,7 @@ mod tests {
         let v = raw_verdict(&f, &mut calibrated(21.0, 13.0));
         assert!(v.corridor_blocked, "{v:?}");
         assert_eq!(v.decision, Decision::Stop, "{v:?}");
-        assert_eq!(
-            v.gaps
-                .iter()
-                .map(|g| (g.left, g.right, g.kind))
-                .collect::<std::vec::Vec<_>>(),
-            [(45, 155, GapKind::Obstacle)],
-            "{v:?}"
-        );
+        assert_eq!(spans(&v), [(45, 155, GapKind::Obstacle)], "{v:?}");
     }
 
     #[test]
