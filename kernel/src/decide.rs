@@ -827,23 +827,17 @@ fn raised_steps(
         let d = rows[x] - floor[x];
         Some(if nearer_is_up { -d } else { d })
     };
-    // Median nearer-displacement of up to 8 floor columns from `from`
-    // walking by `dir`; None when there are none (a gap or the frame's end).
+    // Median nearer-displacement of the floor columns from `from` walking
+    // by `dir`, up to 8 and up to the next non-floor column; None when
+    // there are none (a gap or the frame's end).
     let outside = |from: isize, dir: isize| -> Option<f32> {
         let mut v = [0f32; 8];
         let mut n = 0;
         let mut x = from;
-        let mut seen = 0;
-        while x >= 0 && (x as usize) < w && seen < 12 && n < 8 {
-            match near(x as usize) {
-                Some(d) => {
-                    v[n] = d;
-                    n += 1;
-                }
-                None if class[x as usize] != Class::Floor => break,
-                None => {}
-            }
-            seen += 1;
+        while x >= 0 && (x as usize) < w && n < v.len() {
+            let Some(d) = near(x as usize) else { break };
+            v[n] = d;
+            n += 1;
             x += dir;
         }
         if n == 0 {
