@@ -999,39 +999,36 @@ fn fit_floor(
         }
     };
     let find = |from: u16| (from..width.min(from + step)).find_map(|x| rel(x).map(|r| (x, r)));
+    // The line through two points, unless it is steeper than any floor
+    // line a level camera sees.
+    let through = |(xa, ra): (u16, f32), (xb, rb): (u16, f32)| {
+        let b = (rb - ra) / (xb as f32 - xa as f32);
+        (xa != xb && libm::fabsf(b) <= 0.35).then(|| FloorLine::straight(ra - b * xa as f32, b))
+    };
     let mut x0 = 0u16;
     while x0 < width {
+        let Some(a) = find(x0) else {
+            x0 += step;
+            continue;
+        };
         for dir in [1i32, -1] {
             let x1 = x0 as i32 + dir * span as i32;
             if x1 < 0 || x1 >= width as i32 {
                 continue;
             }
-            let (Some((xa, ra)), Some((xb, rb))) = (find(x0), find(x1 as u16)) else {
-                continue;
-            };
-            if xa == xb {
-                continue;
+            if let Some(line) = find(x1 as u16).and_then(|b| through(a, b)) {
+                consider(line, false);
             }
-            let b = (rb - ra) / (xb as f32 - xa as f32);
-            if libm::fabsf(b) > 0.35 {
-                continue; // steeper than any floor line a level camera sees
-            }
-            consider(FloorLine::straight(ra - b * xa as f32, b), false);
         }
         // With a prior: the calibrated floor moved up or down through one
         // point (pitch alone), so that a short stretch of floor suffices;
         // and the bridges.
         if prior.is_some() {
-            if let Some((_, ra)) = find(x0) {
-                consider(FloorLine::straight(ra, 0.0), false);
-            }
+            consider(FloorLine::straight(a.1, 0.0), false);
             let x1 = x0 as u32 + 2 * span as u32;
             if x1 < width as u32 {
-                if let (Some((xa, ra)), Some((xb, rb))) = (find(x0), find(x1 as u16)) {
-                    let b = (rb - ra) / (xb as f32 - xa as f32);
-                    if libm::fabsf(b) <= 0.35 {
-                        consider(FloorLine::straight(ra - b * xa as f32, b), true);
-                    }
+                if let Some(line) = find(x1 as u16).and_then(|b| through(a, b)) {
+                    consider(line, true);
                 }
             }
         }
