@@ -460,7 +460,9 @@ impl<const W: usize> Steering<W> {
     /// the floor line ([`reject_off_floor`]: not a red thing elsewhere in
     /// view) become the prior (see [`set_prior`](Self::set_prior)). A frame
     /// whose points scatter about their own course ([`floor_scatter`] above
-    /// [`MAX_SCATTER`]) is refused: a wrong prior is worse than none.
+    /// [`MAX_SCATTER`]), or lie off any smooth floor line
+    /// ([`reject_off_floor`]'s spread above [`MAX_OFF_LINE`]), is refused:
+    /// a wrong prior is worse than none.
     pub fn calibrate(
         &mut self,
         profile: &LineProfile<W>,
@@ -488,7 +490,13 @@ impl<const W: usize> Steering<W> {
             }
         }
         self.usable_points(profile, width);
-        reject_off_floor(&mut self.rows[..w], &mut self.floor[..w], config.height);
+        let spread = reject_off_floor(&mut self.rows[..w], &mut self.floor[..w], config.height);
+        self.floor[..w].fill(f32::NAN);
+        if let Some(s) = spread.filter(|&s| s > MAX_OFF_LINE * config.height as f32) {
+            return Err(PriorError::OffLine {
+                rows: libm::ceilf(s).min(u16::MAX as f32) as u16,
+            });
+        }
         let rows = self.rows;
         self.set_prior(
             width,
@@ -1264,23 +1272,27 @@ const PRIOR_RADIUS_MAX: usize = 31;
 /// fit become NaN. `rows` holds one row per column (NaN: none), `scratch`
 /// at least as many entries. When fewer than three points are left for a
 /// fit, the last fit stands.
-pub fn reject_off_floor(rows: &mut [f32], scratch: &mut [f32], height: u16) {
+///
+/// Returns the points' robust spread about the final fit (1.4826 times
+/// their median absolute residual, rows, before any is dropped), `None`
+/// when there were no points: a floor line's points lie within a row or so
+/// of it; points that are no line at all (red things at many rows, the
+/// laser hidden) spread by tens of rows, and widen what is kept until
+/// nothing is dropped. [`Steering::calibrate`] refuses a spread above
+/// [`MAX_OFF_LINE`].
+pub fn reject_off_floor(rows: &mut [f32], scratch: &mut [f32], height: u16) -> Option<f32> {
     let w = rows.len().min(scratch.len()).min(u16::MAX as usize);
     let (rows, scratch) = (&mut rows[..w], &mut scratch[..w]);
     let floor_tol = (0.01 * height as f32).max(2.0);
-    let Some(med) = median_of_finite(rows, scratch, None) else {
-        return;
-    };
+    let med = median_of_finite(rows, scratch, None)?;
     let mut line = FloorLine::straight(med, 0.0);
     let mut refits = 0;
-    let tol = loop {
+    let (tol, spread) = loop {
         let l = line;
-        let Some(mad) = median_of_finite(rows, scratch, Some(l)) else {
-            return;
-        };
-        let tol = (3.0 * 1.4826 * mad).max(floor_tol);
+        let spread = 1.4826 * median_of_finite(rows, scratch, Some(l))?;
+        let tol = (3.0 * spread).max(floor_tol);
         if refits == 8 {
-            break tol;
+            break (tol, spread);
         }
         refits += 1;
         let kept = |x: u16| {
@@ -1289,7 +1301,7 @@ pub fn reject_off_floor(rows: &mut [f32], scratch: &mut [f32], height: u16) {
         };
         match fit_quadratic(w as u16, kept) {
             Some(next) => line = next,
-            None => break tol,
+            None => break (tol, spread),
         }
     };
     for (x, r) in rows.iter_mut().enumerate() {
@@ -1297,7 +1309,18 @@ pub fn reject_off_floor(rows: &mut [f32], scratch: &mut [f32], height: u16) {
             *r = f32::NAN;
         }
     }
+    Some(spread)
 }
+
+/// A calibration whose line points spread more than this fraction of the
+/// height about the robust floor line [`reject_off_floor`] fits is
+/// refused: they are red things at several rows, not a laser line. A bright
+/// room's red decals pass [`MAX_SCATTER`] when the line is lost, because
+/// each decal's points agree with their neighbours. On the simulator's
+/// clear-floor calibrations (seeds 2 and 6, 2400 of them, pipes too) a line
+/// spreads by at most 1.5 % of the height (7 rows at 480); the two whose
+/// points were decals, by 13 % and 39 %.
+pub const MAX_OFF_LINE: f32 = 0.04;
 
 /// How far the finite `rows` (one per column, NaN: none) scatter about
 /// their own local course, in rows: 1.4826 × the median distance of each
@@ -1610,6 +1633,13 @@ pub enum PriorError {
         /// Their scatter, rows (rounded up).
         rows: u16,
     },
+    /// The calibration frame's line points spread about the best smooth
+    /// floor line through them by more than [`MAX_OFF_LINE`] of the height
+    /// ([`reject_off_floor`]): red things at several rows, no laser line.
+    OffLine {
+        /// Their spread, rows (rounded up).
+        rows: u16,
+    },
 }
 
 impl core::fmt::Display for PriorError {
@@ -1627,6 +1657,11 @@ impl core::fmt::Display for PriorError {
                 f,
                 "floor: the line's points scatter by {rows} rows about their course: no clear \
                  laser line (a room too bright for the laser, or the laser off?)"
+            ),
+            PriorError::OffLine { rows } => write!(
+                f,
+                "floor: the line's points spread by {rows} rows about any smooth floor line: red \
+                 things at several rows, no clear laser line (a room too bright for the laser?)"
             ),
         }
     }
@@ -2383,6 +2418,37 @@ mod tests {
             Some((40.0 - 12.0 * u * u).round() as usize)
         }));
         assert_eq!(r, Ok(()));
+    }
+
+    #[test]
+    fn a_calibration_on_red_things_at_several_rows_is_refused() {
+        // A bright room hides the line; red decals 25 columns wide, each at
+        // its own row, are the strongest in their columns. Each agrees with
+        // its neighbours (no scatter about their own course), but no floor
+        // line runs through them (scene 6/339's calibration was such a
+        // "floor", from row 4 to row 399).
+        let rows = [5usize, 40, 12, 50, 25, 3, 45, 30];
+        let f = frame(|x| Some(rows[x / 25]));
+        let (st, e) = calibrated_on(&f);
+        assert!(
+            matches!(e, Err(PriorError::OffLine { rows }) if rows >= 10),
+            "{e:?}"
+        );
+        assert_eq!(st.prior_row(0), None, "no prior from it");
+        assert!(e.is_err_and(|e| std::format!("{e}").contains("rows about any smooth floor")));
+        // A line with two such decals on it, a fifth of the width, is a
+        // line: they are dropped.
+        let (st, r) = calibrated_on(&frame(|x| match x {
+            30..50 => Some(5),
+            120..140 => Some(50),
+            _ => Some(30),
+        }));
+        assert_eq!(r, Ok(()));
+        assert!(
+            st.prior_row(40).is_some_and(|r| (r - 31.0).abs() < 1.5),
+            "{:?}",
+            st.prior_row(40)
+        );
     }
 
     #[test]

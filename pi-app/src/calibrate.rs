@@ -315,13 +315,15 @@ fn median(v: &mut [f32]) -> Option<f32> {
 /// Drops the columns whose floor row is not on the floor line (something
 /// else red that was the strongest in its column): the kernel's robust
 /// quadratic, [`laserline_kernel::decide::reject_off_floor`], which the
-/// steering's own calibration uses too.
-fn reject_outliers(rows: Vec<Option<f32>>, height: u32) -> Vec<Option<f32>> {
+/// steering's own calibration uses too; with the points' spread about that
+/// line, rows (`None`: no points).
+fn reject_outliers(rows: Vec<Option<f32>>, height: u32) -> (Vec<Option<f32>>, Option<f32>) {
     let mut r: Vec<f32> = rows.iter().map(|r| r.unwrap_or(f32::NAN)).collect();
     let mut scratch = vec![0.0f32; r.len()];
     let h = u16::try_from(height).unwrap_or(u16::MAX);
-    laserline_kernel::decide::reject_off_floor(&mut r, &mut scratch, h);
-    r.into_iter().map(|r| r.is_finite().then_some(r)).collect()
+    let spread = laserline_kernel::decide::reject_off_floor(&mut r, &mut scratch, h);
+    let kept = r.into_iter().map(|r| r.is_finite().then_some(r)).collect();
+    (kept, spread)
 }
 
 /// Finds the stripe and floor rows on clear-floor frames.
@@ -420,7 +422,18 @@ pub fn stripe(a: &StripeArgs) -> Result<StripeJson> {
              their course (a line scatters by under {most:.1}); darken the room or check the laser"
         );
     }
-    let floor_rows = reject_outliers(floor_rows, height);
+    let (floor_rows, spread) = reject_outliers(floor_rows, height);
+    // Red things at several rows, each agreeing with its neighbours (decals
+    // in a bright room that hides the line), pass the scatter test but lie
+    // on no floor line: the kernel's steering refuses them too.
+    let most = laserline_kernel::decide::MAX_OFF_LINE * height as f32;
+    if let Some(s) = spread.filter(|&s| s > most) {
+        bail!(
+            "no clear laser line in {n} frame(s): its points spread by {s:.1} rows about any \
+             smooth floor line (a line is within {most:.1}): red things at several rows; \
+             darken the room or check the laser"
+        );
+    }
     let mut present: Vec<f32> = floor_rows.iter().flatten().copied().collect();
     if present.is_empty() {
         bail!("no consistent laser line across the columns of {n} frame(s)");
@@ -472,11 +485,26 @@ mod tests {
             *r = Some(20.0);
         }
         rows[10] = None;
-        let out = reject_outliers(rows.clone(), 480);
+        let (out, spread) = reject_outliers(rows.clone(), 480);
+        assert!(spread.is_some_and(|s| s < 1.0), "{spread:?}");
         assert!(out[500..560].iter().all(|r| r.is_none()));
         assert_eq!(out[10], None);
         let kept = out.iter().flatten().count();
         assert_eq!(kept, 640 - 60 - 1);
         assert_eq!(out[300], rows[300]);
+    }
+
+    #[test]
+    fn red_things_at_several_rows_are_no_floor_line() {
+        // Eight decals of 80 columns each at their own rows: `stripe`
+        // refuses a spread like this one.
+        let at = [300.0, 20.0, 410.0, 150.0, 60.0, 380.0, 230.0, 100.0];
+        let rows: Vec<Option<f32>> = (0..640).map(|x| Some(at[x / 80])).collect();
+        let (_, spread) = reject_outliers(rows, 480);
+        let most = laserline_kernel::decide::MAX_OFF_LINE * 480.0;
+        assert!(
+            spread.is_some_and(|s| s > most),
+            "{spread:?} against {most}"
+        );
     }
 }
