@@ -244,6 +244,35 @@ fn stripe_without_a_clear_line_is_refused() {
     );
 }
 
+/// Red decals 40 columns wide, each at its own row, and no laser line (a
+/// bright room hides it): each decal agrees with its neighbours, so the
+/// scatter test passes, but no floor line runs through them. Refused,
+/// saying why.
+#[test]
+fn stripe_on_red_things_at_several_rows_is_refused() {
+    let (w, h) = (320u32, 240u32);
+    let rows = [140u32, 200, 150, 225, 170, 135, 215, 185];
+    let img = image::RgbImage::from_fn(w, h, |x, y| {
+        let r = rows[(x / 40) as usize];
+        if (r..r + 3).contains(&y) {
+            image::Rgb([230, 40, 40])
+        } else {
+            image::Rgb([60, 55, 50])
+        }
+    });
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("decals.png");
+    img.save(&f).unwrap();
+    fails_naming(
+        &["calibrate", "stripe", f.to_str().unwrap()],
+        &[
+            "no clear laser line",
+            "smooth floor line",
+            "darken the room",
+        ],
+    );
+}
+
 #[test]
 fn replay_with_a_range_model_prints_millimetres_and_nulls() {
     let dir = std::env::temp_dir().join(format!("laserline-range-{}", std::process::id()));
