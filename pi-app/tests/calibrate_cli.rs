@@ -227,21 +227,29 @@ fn stripe_without_a_clear_line_is_refused() {
             130 + (seed >> 16) % 100
         })
         .collect();
-    let img = image::RgbImage::from_fn(w, h, |x, y| {
-        let r = rows[(x / 3) as usize];
+    let img = red_marks(w, h, |x| rows[(x / 3) as usize]);
+    stripe_fails_naming(&img, &["no clear laser line", "scatter", "darken the room"]);
+}
+
+/// A dark `w` × `h` frame with a red mark three rows tall in every column,
+/// from row `row(x)`.
+fn red_marks(w: u32, h: u32, row: impl Fn(u32) -> u32) -> image::RgbImage {
+    image::RgbImage::from_fn(w, h, |x, y| {
+        let r = row(x);
         if (r..r + 3).contains(&y) {
             image::Rgb([230, 40, 40])
         } else {
             image::Rgb([60, 55, 50])
         }
-    });
+    })
+}
+
+/// `calibrate stripe` on the one frame `img` fails, naming `words`.
+fn stripe_fails_naming(img: &image::RgbImage, words: &[&str]) {
     let dir = tempfile::tempdir().unwrap();
-    let f = dir.path().join("speckle.png");
+    let f = dir.path().join("frame.png");
     img.save(&f).unwrap();
-    fails_naming(
-        &["calibrate", "stripe", f.to_str().unwrap()],
-        &["no clear laser line", "scatter", "darken the room"],
-    );
+    fails_naming(&["calibrate", "stripe", f.to_str().unwrap()], words);
 }
 
 /// Red decals 40 columns wide, each at its own row, and no laser line (a
@@ -252,19 +260,9 @@ fn stripe_without_a_clear_line_is_refused() {
 fn stripe_on_red_things_at_several_rows_is_refused() {
     let (w, h) = (320u32, 240u32);
     let rows = [140u32, 200, 150, 225, 170, 135, 215, 185];
-    let img = image::RgbImage::from_fn(w, h, |x, y| {
-        let r = rows[(x / 40) as usize];
-        if (r..r + 3).contains(&y) {
-            image::Rgb([230, 40, 40])
-        } else {
-            image::Rgb([60, 55, 50])
-        }
-    });
-    let dir = tempfile::tempdir().unwrap();
-    let f = dir.path().join("decals.png");
-    img.save(&f).unwrap();
-    fails_naming(
-        &["calibrate", "stripe", f.to_str().unwrap()],
+    let img = red_marks(w, h, |x| rows[(x / 40) as usize]);
+    stripe_fails_naming(
+        &img,
         &[
             "no clear laser line",
             "smooth floor line",
