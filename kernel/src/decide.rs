@@ -491,6 +491,8 @@ impl<const W: usize> Steering<W> {
         }
         self.usable_points(profile, width);
         let spread = reject_off_floor(&mut self.rows[..w], &mut self.floor[..w], config.height);
+        // `floor` was the fit's scratch: no judged frame's floor, whether
+        // the prior is refused here or by `set_prior`.
         self.floor[..w].fill(f32::NAN);
         if let Some(s) = spread.filter(|&s| s > MAX_OFF_LINE * config.height as f32) {
             return Err(PriorError::OffLine {
@@ -828,7 +830,8 @@ fn raised_steps(
     nearer_is_up: bool,
 ) -> usize {
     let w = class.len();
-    let near = |x: usize| -> Option<f32> {
+    // The nearer-displacement of floor column `x` from the floor line.
+    let near = |class: &[Class], x: usize| -> Option<f32> {
         if class[x] != Class::Floor {
             return None;
         }
@@ -838,12 +841,14 @@ fn raised_steps(
     // Median nearer-displacement of the floor columns from `from` walking
     // by `dir`, up to 8 and up to the next non-floor column; None when
     // there are none (a gap or the frame's end).
-    let outside = |from: isize, dir: isize| -> Option<f32> {
+    let outside = |class: &[Class], from: isize, dir: isize| -> Option<f32> {
         let mut v = [0f32; 8];
         let mut n = 0;
         let mut x = from;
         while x >= 0 && (x as usize) < w && n < v.len() {
-            let Some(d) = near(x as usize) else { break };
+            let Some(d) = near(class, x as usize) else {
+                break;
+            };
             v[n] = d;
             n += 1;
             x += dir;
@@ -852,7 +857,7 @@ fn raised_steps(
             return None;
         }
         let v = &mut v[..n];
-        v.sort_unstable_by(|a, b| a.partial_cmp(b).unwrap_or(core::cmp::Ordering::Equal));
+        v.sort_unstable_by(|a, b| a.total_cmp(b));
         Some(v[n / 2])
     };
     // The floor columns' scatter about the floor line (σ from the median
@@ -860,7 +865,7 @@ fn raised_steps(
     let mut bins = [0u16; 128];
     let mut n_floor = 0u32;
     for x in 0..w {
-        if let Some(d) = near(x) {
+        if let Some(d) = near(class, x) {
             let b = ((libm::fabsf(d) * 20.0) as usize).min(127);
             bins[b] = bins[b].saturating_add(1);
             n_floor += 1;
@@ -877,33 +882,37 @@ fn raised_steps(
     }
     let sigma = 1.4826 * (med as f32 + 0.5) / 20.0;
     let step = step.max(STEP_SIGMAS * sigma);
-    let mut found: heapless::Vec<(usize, usize), 32> = heapless::Vec::new();
+    // Stretches are marked after the scan, so that the floor beyond one's
+    // end is read before it is marked; a scan that fills the list marks it
+    // and goes on (the marked stretches then end the walks beside them as
+    // a gap does), so that no stretch is left out.
+    let mut moved = 0;
     let mut x = 0;
     while x < w {
-        if !near(x).is_some_and(|d| d >= step) {
-            x += 1;
-            continue;
+        let mut found: heapless::Vec<(usize, usize), 32> = heapless::Vec::new();
+        while x < w && !found.is_full() {
+            if !near(class, x).is_some_and(|d| d >= step) {
+                x += 1;
+                continue;
+            }
+            let s = x;
+            while x < w && near(class, x).is_some_and(|d| d >= step) {
+                x += 1;
+            }
+            if (x - s) < min_len as usize {
+                continue;
+            }
+            let before = outside(class, s as isize - 1, -1);
+            let after = outside(class, x as isize, 1);
+            let low = |o: Option<f32>| o.is_none_or(|d| d < step / 2.0);
+            if low(before) && low(after) && (before.is_some() || after.is_some()) {
+                let _ = found.push((s, x)); // never full: checked above
+            }
         }
-        let s = x;
-        while x < w && near(x).is_some_and(|d| d >= step) {
-            x += 1;
+        for &(s, e) in &found {
+            class[s..e].fill(Class::Near);
+            moved += e - s;
         }
-        if (x - s) < min_len as usize {
-            continue;
-        }
-        let before = outside(s as isize - 1, -1);
-        let after = outside(x as isize, 1);
-        let low = |o: Option<f32>| o.is_none_or(|d| d < step / 2.0);
-        if low(before) && low(after) && (before.is_some() || after.is_some()) {
-            let _ = found.push((s, x));
-        }
-    }
-    let mut moved = 0;
-    for &(s, e) in &found {
-        for c in &mut class[s..e] {
-            *c = Class::Near;
-        }
-        moved += e - s;
     }
     moved
 }
@@ -1841,6 +1850,23 @@ mod tests {
         });
         let v = raw_verdict(&rough, &mut on());
         assert_eq!(v.decision, Decision::Forward, "{v:?}");
+    }
+
+    #[test]
+    fn more_steps_than_one_scan_holds_are_all_obstacles() {
+        // Floor columns on a line at row 30, two of every six a row nearer
+        // (up): 34 steps of two columns, more than the 32 one scan of
+        // `raised_steps` collects. Each is marked; no other column is.
+        let mut cl = std::vec![Class::Floor; 200];
+        let rows: std::vec::Vec<f32> = (0..200)
+            .map(|x| if x % 6 < 2 { 29.0 } else { 30.0 })
+            .collect();
+        let floor = [30.0f32; 200];
+        let moved = raised_steps(&mut cl, &rows, &floor, 0.8, 2, true);
+        assert_eq!(moved, 2 * 34);
+        for (x, c) in cl.iter().enumerate() {
+            assert_eq!(*c == Class::Near, x % 6 < 2, "column {x}");
+        }
     }
 
     #[test]
