@@ -6,7 +6,7 @@
 use crate::config::{Config, Span};
 use crate::detector::FrameSummary;
 use crate::label::Blob;
-use crate::line::LineProfile;
+use crate::line::{LinePoint, LineProfile};
 use crate::range::FloorGeometry;
 
 /// Where to go.
@@ -292,6 +292,19 @@ pub struct SteeringParams {
     /// calibrated), false forwards 44 → 39, false turns 34 → 35
     /// (a distractor merged with the line over 18 columns).
     pub min_step: f32,
+    /// A surface square to the laser (a wall, a box's face, a hole's far
+    /// wall) returns several times what the floor does at its grazing
+    /// incidence: a stretch of floor columns at least `min_gap` wide whose
+    /// line is displaced from the calibrated floor by more than the
+    /// tolerance (within the tilt band, so taken for a tilted floor), and
+    /// whose peaks are at least this many times the calibration's in the
+    /// same columns (medians over the stretch), is an obstacle (nearer) or
+    /// a hole (farther). Only with a calibrated floor whose peaks are known
+    /// ([`Steering::set_prior_peaks`]); 0 turns it off. A floor tilted
+    /// within the robot's limits changes its incidence and distance
+    /// little: over 1344 clear simulated scenes (seeds 1–6) its line was at
+    /// most 1.6 times the calibration's. Default 2.
+    pub face_brightness: f32,
 }
 
 impl Default for SteeringParams {
@@ -307,6 +320,7 @@ impl Default for SteeringParams {
             hysteresis: None,
             faint_floor: true,
             min_step: 0.4,
+            face_brightness: 2.0,
         }
     }
 }
@@ -348,7 +362,12 @@ enum Class {
 ///    obstacle (nearer), hole (farther) or missing (a hole, never driven
 ///    into, unless step 4 finds a faint line there). A stretch of floor
 ///    columns that steps nearer than the floor line and back, by less than
-///    the tolerance, is obstacle ([`SteeringParams::min_step`]).
+///    the tolerance, is obstacle ([`SteeringParams::min_step`]). With a
+///    calibrated floor, a stretch of floor columns displaced from it by
+///    more than the tolerance whose line is at least twice as bright as the
+///    calibration's is a surface square to the laser that the fit took for
+///    a tilted floor: obstacle when nearer, hole when farther
+///    ([`SteeringParams::face_brightness`]).
 /// 4. **Gaps** are stretches of non-floor columns wider than `min_gap`.
 ///    A stretch is floor when the line goes on through it along the floor
 ///    line: at least three quarters of its columns show it, at a mean
@@ -375,10 +394,15 @@ pub struct Steering<const W: usize> {
     rows: [f32; W],
     /// Calibrated floor row per column (see [`Steering::set_prior`]).
     prior: [f32; W],
+    /// Calibrated peak score per column (0: not known; see
+    /// [`Steering::set_prior_peaks`]).
+    prior_peak: [u8; W],
     /// Columns and band of the prior; `None`: no prior.
     prior_of: Option<(u16, PriorBand)>,
     /// This frame's floor row per column.
     floor: [f32; W],
+    /// Working space for medians.
+    scratch: [f32; W],
     held: Option<Decision>,
     pending: Option<(Decision, u8)>,
 }
@@ -392,8 +416,10 @@ impl<const W: usize> Steering<W> {
             class: [Class::Missing; W],
             rows: [f32::NAN; W],
             prior: [f32::NAN; W],
+            prior_peak: [0; W],
             prior_of: None,
             floor: [f32::NAN; W],
+            scratch: [0.0; W],
             held: None,
             pending: None,
         }
@@ -444,6 +470,7 @@ impl<const W: usize> Steering<W> {
             });
         }
         fill_gaps(&mut self.prior[..w]);
+        self.prior_peak.fill(0);
         // The floor is smooth across the image, its measurement is not:
         // a running median (a speck, a reflection) then a running mean.
         let r = (w / 64).clamp(1, PRIOR_RADIUS_MAX);
@@ -504,7 +531,39 @@ impl<const W: usize> Steering<W> {
             width,
             |x| Some(rows[x as usize]).filter(|r| !r.is_nan()),
             band,
-        )
+        )?;
+        self.set_prior_peaks(width, |x| {
+            profile
+                .at(x)
+                .filter(|_| !rows[x as usize].is_nan())
+                .map(|p| p.peak)
+        })
+    }
+
+    /// Sets the calibrated floor's peak score per column (`None` or 0
+    /// where not known), for [`SteeringParams::face_brightness`]: after
+    /// [`set_prior`](Self::set_prior), which forgets them, for frames of
+    /// the same `width`. [`calibrate`](Self::calibrate) sets them itself.
+    pub fn set_prior_peaks(
+        &mut self,
+        width: u16,
+        peaks: impl Fn(u16) -> Option<u8>,
+    ) -> Result<(), PriorError> {
+        if self.prior_of.map(|(w, _)| w) != Some(width) {
+            return Err(PriorError::Width);
+        }
+        for x in 0..width {
+            self.prior_peak[x as usize] = peaks(x).unwrap_or(0);
+        }
+        Ok(())
+    }
+
+    /// The calibrated peak score of column `x`, if known.
+    pub fn prior_peak(&self, x: u16) -> Option<u8> {
+        let (w, _) = self.prior_of?;
+        (x < w)
+            .then(|| self.prior_peak[x as usize])
+            .filter(|&p| p > 0)
     }
 
     /// Forgets the calibrated floor.
@@ -699,6 +758,24 @@ impl<const W: usize> Steering<W> {
                 min_gap,
                 p.nearer_is_up,
             );
+        }
+        if p.face_brightness > 0.0 {
+            if let Some((prior, _)) = prior {
+                floor_cols -= bright_faces(
+                    &mut self.class[..w],
+                    &mut self.scratch[..w],
+                    Faces {
+                        profile,
+                        prior,
+                        prior_peak: &self.prior_peak[..w],
+                        floor: floor_rows,
+                        tol,
+                        ratio: p.face_brightness,
+                        min_len: min_gap,
+                        nearer_is_up: p.nearer_is_up,
+                    },
+                );
+            }
         }
         // 4. gaps, ignoring specks narrower than min_gap
         let mut gaps: heapless::Vec<Gap, MAX_GAPS> = heapless::Vec::new();
@@ -915,6 +992,102 @@ fn raised_steps(
         }
     }
     moved
+}
+
+/// What [`bright_faces`] reads.
+struct Faces<'a, const W: usize> {
+    profile: &'a LineProfile<W>,
+    prior: &'a [f32],
+    prior_peak: &'a [u8],
+    floor: &'a [f32],
+    tol: f32,
+    ratio: f32,
+    min_len: u16,
+    nearer_is_up: bool,
+}
+
+/// Marks as nearer (or farther) every stretch of floor columns at least
+/// `min_len` wide whose line is displaced from the calibrated floor by more
+/// than the tolerance and is at least `ratio` times as bright as the
+/// calibration's (medians over the stretch): a surface square to the laser,
+/// which the fit took for a tilted floor. See
+/// [`SteeringParams::face_brightness`]. Returns how many columns it marked.
+fn bright_faces<const W: usize>(
+    class: &mut [Class],
+    scratch: &mut [f32],
+    f: Faces<'_, W>,
+) -> usize {
+    let w = class.len();
+    // Column `x`'s segment on the floor line: its peak over the
+    // calibration's, and its displacement from the calibrated floor.
+    let seen = |x: usize| -> Option<(f32, f32)> {
+        let cal = f.prior_peak[x];
+        if cal == 0 {
+            return None;
+        }
+        let fr = f.floor[x];
+        let on = |p: &LinePoint| libm::fabsf(p.row - fr) <= f.tol;
+        let x16 = x as u16;
+        let seg = f
+            .profile
+            .at(x16)
+            .filter(on)
+            .or_else(|| f.profile.second(x16).filter(on))?;
+        Some((seg.peak as f32 / cal as f32, seg.row - f.prior[x]))
+    };
+    let mut marked = 0;
+    let mut x = 0;
+    while x < w {
+        if class[x] != Class::Floor {
+            x += 1;
+            continue;
+        }
+        let s = x;
+        while x < w && class[x] == Class::Floor {
+            x += 1;
+        }
+        if x - s < f.min_len as usize {
+            continue;
+        }
+        let mut n = 0;
+        for c in s..x {
+            if let Some((r, _)) = seen(c) {
+                scratch[n] = r;
+                n += 1;
+            }
+        }
+        if 2 * n < x - s || median(&mut scratch[..n]) < f.ratio {
+            continue;
+        }
+        let mut n = 0;
+        for c in s..x {
+            if let Some((_, d)) = seen(c).filter(|(_, d)| d.is_finite()) {
+                scratch[n] = d;
+                n += 1;
+            }
+        }
+        if n == 0 {
+            continue;
+        }
+        let d = median(&mut scratch[..n]);
+        if libm::fabsf(d) <= f.tol {
+            continue;
+        }
+        let kind = if (d < 0.0) == f.nearer_is_up {
+            Class::Near
+        } else {
+            Class::Far
+        };
+        class[s..x].fill(kind);
+        marked += x - s;
+    }
+    marked
+}
+
+/// The median of `v` (not empty), which it reorders.
+fn median(v: &mut [f32]) -> f32 {
+    v.sort_unstable_by(f32::total_cmp);
+    v[v.len() / 2]
 }
 
 /// Share of a gap's columns whose peaks must lie on the floor line for the
@@ -2417,6 +2590,68 @@ mod tests {
         let mut st = Steering::new(SteeringParams::default());
         let r = st.calibrate(d.profile(), &s, &c, PriorBand::uniform(4.0));
         (st, r)
+    }
+
+    #[test]
+    fn a_bright_face_taken_for_a_tilted_floor_is_an_obstacle() {
+        // Calibrated on a floor whose line (row 30) peaks at 110, with a
+        // band of 8 rows: a pitch may move the line that far.
+        let calibrate = |face_brightness: f32| {
+            let mut c = Config::new(W as u16, H as u16, PixelFormat::Gray8);
+            c.stripe = Span::new(0, H as u16);
+            c.threshold = Threshold::Fixed(100);
+            c.smooth = 1;
+            c.ridge = 0;
+            let mut d: Detector<W, 100, 200, 64> = Detector::new(c).unwrap();
+            let f = peaked(|_| Some((30, 110)));
+            let s = d.process_frame(&f, W, false).unwrap();
+            let mut st = Steering::new(SteeringParams {
+                face_brightness,
+                ..SteeringParams::default()
+            });
+            st.calibrate(d.profile(), &s, &c, PriorBand::uniform(8.0))
+                .unwrap();
+            assert_eq!(st.prior_peak(100), Some(110));
+            st
+        };
+        let on = || calibrate(SteeringParams::default().face_brightness);
+        // A wall across the view, 6 rows nearer: within the band, so the
+        // fit takes it for a pitched floor, but 2.3 times as bright.
+        let wall = peaked(|_| Some((24, 250)));
+        let v = raw_verdict(&wall, &mut on());
+        assert_eq!(v.decision, Decision::Stop, "{v:?}");
+        assert_eq!(spans(&v), [(0, W as u16, GapKind::Obstacle)], "{v:?}");
+        let v = raw_verdict(&wall, &mut calibrate(0.0));
+        assert_eq!(v.decision, Decision::Forward, "off: {v:?}");
+        // A pitched floor: as far, its line a little brighter.
+        let v = raw_verdict(&peaked(|_| Some((24, 150))), &mut on());
+        assert_eq!(v.decision, Decision::Forward, "{v:?}");
+        // A brighter floor where the calibration's was: not displaced.
+        let v = raw_verdict(&peaked(|_| Some((30, 250))), &mut on());
+        assert_eq!(v.decision, Decision::Forward, "{v:?}");
+        // A hole's far wall square to the laser, farther: a hole.
+        let v = raw_verdict(&peaked(|_| Some((36, 250))), &mut on());
+        assert_eq!(spans(&v), [(0, W as u16, GapKind::Hole)], "{v:?}");
+        // A bright face over part of the view, the fit on the floor beside
+        // it: only the face's columns are marked, by the step rule or this
+        // one.
+        let part = peaked(|x| Some(if x < 120 { (24, 250) } else { (30, 110) }));
+        let v = raw_verdict(&part, &mut on());
+        assert_eq!(spans(&v), [(0, 120, GapKind::Obstacle)], "{v:?}");
+        assert_eq!(v.decision, Decision::Right, "{v:?}");
+        // Without the calibration's peaks (a prior set by rows alone) the
+        // rule has nothing to compare with.
+        let mut st = Steering::new(SteeringParams::default());
+        st.set_prior(W as u16, |_| Some(31.0), PriorBand::uniform(8.0))
+            .unwrap();
+        assert_eq!(st.prior_peak(100), None);
+        assert_eq!(raw_verdict(&wall, &mut st).decision, Decision::Forward);
+        assert_eq!(
+            st.set_prior_peaks(W as u16 - 1, |_| Some(110)),
+            Err(PriorError::Width)
+        );
+        st.set_prior_peaks(W as u16, |_| Some(110)).unwrap();
+        assert_eq!(raw_verdict(&wall, &mut st).decision, Decision::Stop);
     }
 
     #[test]
