@@ -291,6 +291,14 @@ pub struct StripeJson {
     /// Per-column floor row (median over frames), `null` where the line was
     /// seen in fewer than half of the frames.
     pub floor_rows: Vec<Option<f32>>,
+    /// Per-column peak score of the line (median over frames), `null`
+    /// where there is no floor row: what the steering compares a frame's
+    /// line with to tell a surface square to the laser from a tilted floor
+    /// (the kernel's `SteeringParams::face_brightness`).
+    pub floor_peaks: Vec<Option<u8>>,
+    /// The scores those peaks are in: `--floor` uses them only for frames
+    /// scored alike.
+    pub scores: laserline::floor::Scores,
     /// Fraction of columns with a floor row.
     pub coverage: f32,
     /// How far the line's points scatter about their own course, rows (the
@@ -347,6 +355,8 @@ pub fn stripe(a: &StripeArgs) -> Result<StripeJson> {
     let mut size: Option<(u32, u32, laserline_kernel::PixelFormat)> = None;
     let mut det: Option<Box<AppDetector>> = None;
     let mut rows: Vec<Vec<f32>> = Vec::new();
+    let mut peaks: Vec<Vec<u8>> = Vec::new();
+    let mut scores = None;
     for path in &files {
         let p = path.display();
         let frame = frames::load(path)?;
@@ -365,6 +375,8 @@ pub fn stripe(a: &StripeArgs) -> Result<StripeJson> {
                 ));
                 size = Some(key);
                 rows = vec![Vec::new(); frame.width as usize];
+                peaks = vec![Vec::new(); frame.width as usize];
+                scores = Some(laserline::floor::Scores::of(&cfg));
             }
             Some(k) if k != key => bail!(
                 "{p}: {}x{} {:?}, but the first frame is {}x{} {:?}",
@@ -399,6 +411,7 @@ pub fn stripe(a: &StripeArgs) -> Result<StripeJson> {
         for (x, pt) in d.profile().iter() {
             if let Some(pt) = pt {
                 rows[x as usize].push(pt.row);
+                peaks[x as usize].push(pt.peak);
             }
         }
     }
@@ -456,7 +469,18 @@ pub fn stripe(a: &StripeArgs) -> Result<StripeJson> {
         stripe: [top, bottom],
         stripe_fractions: format!("{:.4}:{:.4}", frac(top), frac(bottom)),
         floor_row,
+        floor_peaks: floor_rows
+            .iter()
+            .zip(&mut peaks)
+            .map(|(r, p)| {
+                r.and_then(|_| {
+                    p.sort_unstable();
+                    p.get(p.len() / 2).copied()
+                })
+            })
+            .collect(),
         floor_rows,
+        scores: scores.expect("at least one frame"),
         coverage,
         scatter: scatter.unwrap_or(0.0),
     })

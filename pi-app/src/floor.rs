@@ -1,9 +1,11 @@
 //! `--floor FILE`: the calibrated floor, as `laserline calibrate stripe`
 //! writes it (its JSON object: `width`, `height`, `floor_rows`, one row or
-//! `null` per column).
+//! `null` per column; and, from it, `floor_peaks`, one peak score or `null`
+//! per column, with the `scores` they were measured in).
 
 use anyhow::{bail, Context, Result};
-use serde::Deserialize;
+use laserline_kernel::{Channel, Config};
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 /// The parts of `calibrate stripe`'s output the steering needs.
@@ -12,6 +14,42 @@ pub struct FloorFile {
     pub width: u32,
     pub height: u32,
     pub floor_rows: Vec<Option<f32>>,
+    /// Absent in calibrations made before the peaks were kept: the
+    /// steering then cannot tell a bright face from a tilted floor.
+    #[serde(default)]
+    pub floor_peaks: Option<Vec<Option<u8>>>,
+    #[serde(default)]
+    pub scores: Option<Scores>,
+}
+
+/// How a calibration's peaks were scored: a frame scored otherwise has
+/// peaks of another scale.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq, Eq)]
+pub struct Scores {
+    /// `red`, `redness`, `luma` or `cr`, as `--channel` takes it.
+    pub channel: String,
+    /// The smoothing window along the row, columns.
+    pub smooth: u8,
+    /// The ridge's rows (0: none).
+    pub ridge: u8,
+}
+
+impl Scores {
+    /// The scores `cfg` makes.
+    pub fn of(cfg: &Config) -> Scores {
+        Scores {
+            channel: match cfg.channel {
+                Channel::Red => "red",
+                Channel::Redness => "redness",
+                Channel::Luma => "luma",
+                Channel::Cr => "cr",
+                _ => "other",
+            }
+            .to_string(),
+            smooth: cfg.smooth,
+            ridge: cfg.ridge,
+        }
+    }
 }
 
 /// A loaded calibration and the file it came from.
@@ -55,10 +93,51 @@ impl Floor {
                 file.height
             );
         }
+        if let Some(p) = &file.floor_peaks {
+            if p.len() != file.width as usize {
+                bail!(
+                    "--floor {}: floor_peaks has {} entries for width {}",
+                    path.display(),
+                    p.len(),
+                    file.width
+                );
+            }
+            if file.scores.is_none() {
+                bail!(
+                    "--floor {}: floor_peaks without the scores they were measured in",
+                    path.display()
+                );
+            }
+        }
         Ok(Floor {
             path: path.to_path_buf(),
             file,
         })
+    }
+
+    /// The calibration's peak score of each column, when it has them and
+    /// they were scored as `cfg` scores; otherwise what differs (for a
+    /// note on stderr), or `Ok(None)` when it has none.
+    pub fn peaks_for(&self, cfg: &Config) -> Result<Option<&[Option<u8>]>, String> {
+        let (Some(p), Some(s)) = (&self.file.floor_peaks, &self.file.scores) else {
+            return Ok(None);
+        };
+        let now = Scores::of(cfg);
+        if *s != now {
+            return Err(format!(
+                "--floor {}: its peaks were scored with channel {} smooth {} ridge {}, these \
+                 frames with channel {} smooth {} ridge {}: the steering does not compare \
+                 brightness (calibrate again with the same options)",
+                self.path.display(),
+                s.channel,
+                s.smooth,
+                s.ridge,
+                now.channel,
+                now.smooth,
+                now.ridge
+            ));
+        }
+        Ok(Some(p))
     }
 
     /// Checks that the calibration is for frames of this size.
@@ -102,10 +181,45 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("floor_rows[0] = 12"), "{e}");
+        let e = Floor::parse(
+            p,
+            r#"{"width":2,"height":10,"floor_rows":[5.0,5.0],"floor_peaks":[9],
+                "scores":{"channel":"redness","smooth":11,"ridge":12}}"#,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("floor_peaks has 1 entries for width 2"), "{e}");
+        let e = Floor::parse(
+            p,
+            r#"{"width":1,"height":10,"floor_rows":[5.0],"floor_peaks":[9]}"#,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("floor_peaks without the scores"), "{e}");
         let e = format!("{:#}", Floor::parse(p, "{}").unwrap_err());
         assert!(
             e.contains("floor.json") && e.contains("calibrate stripe"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn peaks_only_for_frames_scored_alike() {
+        let p = Path::new("floor.json");
+        let f = Floor::parse(
+            p,
+            r#"{"width":2,"height":10,"floor_rows":[5.0,5.0],"floor_peaks":[90,null],
+                "scores":{"channel":"redness","smooth":11,"ridge":12}}"#,
+        )
+        .unwrap();
+        let mut cfg = Config::new(640, 480, laserline_kernel::PixelFormat::Rgb24);
+        cfg.smooth = 11;
+        cfg.ridge = 12;
+        assert_eq!(f.peaks_for(&cfg).unwrap(), Some(&[Some(90), None][..]));
+        cfg.channel = Channel::Red;
+        let e = f.peaks_for(&cfg).unwrap_err();
+        assert!(e.contains("floor.json") && e.contains("channel red"), "{e}");
+        let old = Floor::parse(p, r#"{"width":1,"height":10,"floor_rows":[5.0]}"#).unwrap();
+        assert_eq!(old.peaks_for(&cfg).unwrap(), None);
     }
 }

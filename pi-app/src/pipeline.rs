@@ -239,6 +239,16 @@ impl Pipeline {
                     self.steering
                         .set_prior(cfg.width, |x| rows.get(x as usize).copied().flatten(), band)
                         .map_err(|e| anyhow!("--floor {}: {e}", f.path.display()))?;
+                    match f.peaks_for(&cfg) {
+                        Ok(Some(peaks)) => self
+                            .steering
+                            .set_prior_peaks(cfg.width, |x| {
+                                peaks.get(x as usize).copied().flatten()
+                            })
+                            .map_err(|e| anyhow!("--floor {}: {e}", f.path.display()))?,
+                        Ok(None) => {}
+                        Err(note) => eprintln!("laserline: {note}"),
+                    }
                 }
             }
             self.size = Some((width, height));

@@ -326,3 +326,70 @@ fn replay_with_a_range_model_prints_millimetres_and_nulls() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("bad.json"));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A dark `w` × `h` frame with a line three rows tall of `colour` from row
+/// `row` across the whole width.
+fn line_frame(w: u32, h: u32, row: u32, colour: [u8; 3]) -> image::RgbImage {
+    image::RgbImage::from_fn(w, h, |_, y| {
+        if (row..row + 3).contains(&y) {
+            image::Rgb(colour)
+        } else {
+            image::Rgb([60, 55, 50])
+        }
+    })
+}
+
+/// The calibration keeps each column's peak, and `replay --floor` compares
+/// with it: a line 6 rows nearer than the calibrated floor (within the
+/// band, as a pitch would move it) three times as bright is a wall square
+/// to the laser, not a tilted floor; without the peaks, or scored otherwise,
+/// the steering cannot tell.
+#[test]
+fn a_bright_wall_within_the_floor_band_stops_with_the_calibrated_peaks() {
+    let (w, h) = (320u32, 240u32);
+    let dir = tempfile::tempdir().unwrap();
+    let save = |name: &str, img: image::RgbImage| {
+        let p = dir.path().join(name);
+        img.save(&p).unwrap();
+        p.to_str().unwrap().to_string()
+    };
+    let floor_png = save("floor.png", line_frame(w, h, 150, [130, 60, 60]));
+    let cal = json(&laserline(&["calibrate", "stripe", &floor_png]));
+    let peaks = cal["floor_peaks"].as_array().unwrap();
+    assert_eq!(peaks.len(), w as usize, "{cal}");
+    let mid = peaks[160].as_u64().unwrap();
+    assert!(mid > 20, "{cal}");
+    assert_eq!(cal["scores"]["channel"], "redness", "{cal}");
+    let with = dir.path().join("with.json");
+    std::fs::write(&with, cal.to_string()).unwrap();
+    let mut old = cal.clone();
+    old.as_object_mut().unwrap().remove("floor_peaks");
+    old.as_object_mut().unwrap().remove("scores");
+    let without = dir.path().join("without.json");
+    std::fs::write(&without, old.to_string()).unwrap();
+    let stripe = cal["stripe_fractions"].as_str().unwrap().to_string();
+    let wall = save("wall.png", line_frame(w, h, 144, [250, 30, 30]));
+    let pitched = save("pitched.png", line_frame(w, h, 144, [130, 60, 60]));
+    let verdict = |floor: &std::path::Path, frame: &str, extra: &[&str]| {
+        let mut args = vec!["replay", "--stripe", &stripe, "--floor"];
+        args.push(floor.to_str().unwrap());
+        args.extend_from_slice(extra);
+        args.push(frame);
+        let o = laserline(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        (
+            v["decision"].as_str().unwrap().to_string(),
+            String::from_utf8_lossy(&o.stderr).to_string(),
+        )
+    };
+    assert_eq!(verdict(&with, &wall, &[]).0, "stop");
+    assert_eq!(verdict(&with, &pitched, &[]).0, "forward");
+    assert_eq!(verdict(&without, &wall, &[]).0, "forward");
+    let (d, err) = verdict(&with, &wall, &["--smooth", "3"]);
+    assert_eq!(d, "forward");
+    assert!(
+        err.contains("smooth 3") && err.contains("calibrate again"),
+        "{err}"
+    );
+}
