@@ -7,6 +7,7 @@ use crate::config::{Config, Span};
 use crate::detector::FrameSummary;
 use crate::label::Blob;
 use crate::line::{LinePoint, LineProfile};
+use crate::pixel::Channel;
 use crate::range::FloorGeometry;
 
 /// Where to go.
@@ -303,7 +304,13 @@ pub struct SteeringParams {
     /// ([`Steering::set_prior_peaks`]); 0 turns it off. A floor tilted
     /// within the robot's limits changes its incidence and distance
     /// little: over 1344 clear simulated scenes (seeds 1–6) its line was at
-    /// most 1.6 times the calibration's. Default 2.
+    /// most 1.6 times the calibration's. Columns whose line is clipped
+    /// (redness from 96, the knee's score at red 240; other channels from
+    /// 240) are not compared: in a room darker than the calibration's the
+    /// floor's own line is several times brighter and clips, and without
+    /// that guard a calibration at 400 lux turned 36 of 115 clear
+    /// simulated scenes at their own light into stops (7 with it; 1
+    /// without the rule). Default 2.
     pub face_brightness: f32,
 }
 
@@ -773,6 +780,7 @@ impl<const W: usize> Steering<W> {
                         ratio: p.face_brightness,
                         min_len: min_gap,
                         nearer_is_up: p.nearer_is_up,
+                        clip: clip_score(cfg.channel),
                     },
                 );
             }
@@ -1004,6 +1012,24 @@ struct Faces<'a, const W: usize> {
     ratio: f32,
     min_len: u16,
     nearer_is_up: bool,
+    /// Scores from this up are a clipped line ([`clip_score`]).
+    clip: u8,
+}
+
+/// Red at which a sensor is taken as clipped: within 6 % of full scale.
+const CLIP_RED: u8 = 240;
+
+/// The score of a clipped line in `channel`: its peak says how much the
+/// sensor lost, not how bright the line is. For redness that is the
+/// knee's score at [`CLIP_RED`] ([`crate::pixel`]); for the others
+/// `CLIP_RED` itself.
+fn clip_score(channel: Channel) -> u8 {
+    match channel {
+        Channel::Redness => CLIP_RED
+            .saturating_sub(crate::pixel::CLIP_KNEE)
+            .saturating_mul(2),
+        _ => CLIP_RED,
+    }
 }
 
 /// Marks as nearer (or farther) every stretch of floor columns at least
@@ -1033,6 +1059,9 @@ fn bright_faces<const W: usize>(
             .at(x16)
             .filter(on)
             .or_else(|| f.profile.second(x16).filter(on))?;
+        if seg.peak >= f.clip {
+            return None;
+        }
         Some((seg.peak as f32 / cal as f32, seg.row - f.prior[x]))
     };
     let mut marked = 0;
@@ -2616,8 +2645,8 @@ mod tests {
         };
         let on = || calibrate(SteeringParams::default().face_brightness);
         // A wall across the view, 6 rows nearer: within the band, so the
-        // fit takes it for a pitched floor, but 2.3 times as bright.
-        let wall = peaked(|_| Some((24, 250)));
+        // fit takes it for a pitched floor, but 2.1 times as bright.
+        let wall = peaked(|_| Some((24, 230)));
         let v = raw_verdict(&wall, &mut on());
         assert_eq!(v.decision, Decision::Stop, "{v:?}");
         assert_eq!(spans(&v), [(0, W as u16, GapKind::Obstacle)], "{v:?}");
@@ -2627,18 +2656,23 @@ mod tests {
         let v = raw_verdict(&peaked(|_| Some((24, 150))), &mut on());
         assert_eq!(v.decision, Decision::Forward, "{v:?}");
         // A brighter floor where the calibration's was: not displaced.
-        let v = raw_verdict(&peaked(|_| Some((30, 250))), &mut on());
+        let v = raw_verdict(&peaked(|_| Some((30, 230))), &mut on());
         assert_eq!(v.decision, Decision::Forward, "{v:?}");
         // A hole's far wall square to the laser, farther: a hole.
-        let v = raw_verdict(&peaked(|_| Some((36, 250))), &mut on());
+        let v = raw_verdict(&peaked(|_| Some((36, 230))), &mut on());
         assert_eq!(spans(&v), [(0, W as u16, GapKind::Hole)], "{v:?}");
         // A bright face over part of the view, the fit on the floor beside
         // it: only the face's columns are marked, by the step rule or this
         // one.
-        let part = peaked(|x| Some(if x < 120 { (24, 250) } else { (30, 110) }));
+        let part = peaked(|x| Some(if x < 120 { (24, 230) } else { (30, 110) }));
         let v = raw_verdict(&part, &mut on());
         assert_eq!(spans(&v), [(0, 120, GapKind::Obstacle)], "{v:?}");
         assert_eq!(v.decision, Decision::Right, "{v:?}");
+        // A clipped line (from 240 up in luma) says how much the sensor
+        // lost, not how bright the line is: as after a calibration in
+        // brighter light than the frame's, no comparison.
+        let v = raw_verdict(&peaked(|_| Some((24, 250))), &mut on());
+        assert_eq!(v.decision, Decision::Forward, "{v:?}");
         // Without the calibration's peaks (a prior set by rows alone) the
         // rule has nothing to compare with.
         let mut st = Steering::new(SteeringParams::default());

@@ -341,9 +341,9 @@ fn line_frame(w: u32, h: u32, row: u32, colour: [u8; 3]) -> image::RgbImage {
 
 /// The calibration keeps each column's peak, and `replay --floor` compares
 /// with it: a line 6 rows nearer than the calibrated floor (within the
-/// band, as a pitch would move it) three times as bright is a wall square
-/// to the laser, not a tilted floor; without the peaks, or scored otherwise,
-/// the steering cannot tell.
+/// band, as a pitch would move it) more than twice as bright (and not
+/// clipped) is a wall square to the laser, not a tilted floor; without the
+/// peaks, or scored otherwise, the steering cannot tell.
 #[test]
 fn a_bright_wall_within_the_floor_band_stops_with_the_calibrated_peaks() {
     let (w, h) = (320u32, 240u32);
@@ -353,12 +353,12 @@ fn a_bright_wall_within_the_floor_band_stops_with_the_calibrated_peaks() {
         img.save(&p).unwrap();
         p.to_str().unwrap().to_string()
     };
-    let floor_png = save("floor.png", line_frame(w, h, 150, [130, 60, 60]));
+    let floor_png = save("floor.png", line_frame(w, h, 150, [100, 60, 60]));
     let cal = json(&laserline(&["calibrate", "stripe", &floor_png]));
     let peaks = cal["floor_peaks"].as_array().unwrap();
     assert_eq!(peaks.len(), w as usize, "{cal}");
     let mid = peaks[160].as_u64().unwrap();
-    assert!(mid > 20, "{cal}");
+    assert!((20..48).contains(&mid), "{cal}");
     assert_eq!(cal["scores"]["channel"], "redness", "{cal}");
     let with = dir.path().join("with.json");
     std::fs::write(&with, cal.to_string()).unwrap();
@@ -368,8 +368,8 @@ fn a_bright_wall_within_the_floor_band_stops_with_the_calibrated_peaks() {
     let without = dir.path().join("without.json");
     std::fs::write(&without, old.to_string()).unwrap();
     let stripe = cal["stripe_fractions"].as_str().unwrap().to_string();
-    let wall = save("wall.png", line_frame(w, h, 144, [250, 30, 30]));
-    let pitched = save("pitched.png", line_frame(w, h, 144, [130, 60, 60]));
+    let wall = save("wall.png", line_frame(w, h, 144, [140, 50, 50]));
+    let pitched = save("pitched.png", line_frame(w, h, 144, [100, 60, 60]));
     let verdict = |floor: &std::path::Path, frame: &str, extra: &[&str]| {
         let mut args = vec!["replay", "--stripe", &stripe, "--floor"];
         args.push(floor.to_str().unwrap());
