@@ -5,6 +5,7 @@
 //! decision is `Stop`), and with the ridge ring sized for the
 //! configuration (the fifth parameter: `2 · ridge + 1` rows; 31 by
 //! default). `cargo run -p laserline-benches --example sizes`
+use laserline_kernel::decide::Steering;
 use laserline_kernel::{Detector, Labeler, LineProfile};
 use std::mem::size_of;
 
@@ -36,4 +37,6 @@ fn main() {
     row!("line profile, 1640 columns", LineProfile<1640>);
     row!("labeller, 320 runs, 640 slots, 256 blobs", Labeler<320, 640, 256>);
     row!("labeller, 64 runs, 128 slots, 64 blobs", Labeler<64, 128, 64>);
+    row!("steering, 640 columns", Steering<640>);
+    row!("steering, 1640 columns", Steering<1640>);
 }
