@@ -15,7 +15,9 @@
 #![no_main]
 
 use laserline_fuzz::*;
-use laserline_kernel::decide::{Decision, Hysteresis, Steering, SteeringParams, Verdict};
+use laserline_kernel::decide::{
+    Decision, Hysteresis, PriorBand, Steering, SteeringParams, Verdict,
+};
 use laserline_kernel::{
     Config, ConfigError, Connectivity, Detector, FrameSummary, Span, Threshold,
 };
@@ -327,6 +329,12 @@ fn run<const R: usize, const L: usize, const B: usize>(inp: &Input) {
         };
         check_frame(&det, &s, &frame, off.as_deref(), stride);
         check_verdict(&steering.decide(det.profile(), &s, &cfg), &s, &cfg);
+        // Some streams calibrate on their first frame (refused or not):
+        // the later frames are judged against its rows and peaks.
+        if k == 0 && frames > 1 && inp.stride_extra % 3 == 0 {
+            let band = PriorBand::uniform(0.04 * cfg.height as f32 + 1.0);
+            let _ = steering.calibrate(det.profile(), &s, &cfg, band);
+        }
         let _ = laserline_kernel::decide::thesis(det.blobs(), cfg.width);
     }
 }
