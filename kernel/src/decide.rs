@@ -2609,6 +2609,15 @@ mod tests {
     /// A steering calibrated on frame `f` (threshold 100, no smoothing or
     /// ridge), and what the calibration said.
     fn calibrated_on(f: &[u8]) -> (Steering<W>, Result<(), PriorError>) {
+        calibrated_by(f, SteeringParams::default(), PriorBand::uniform(4.0))
+    }
+
+    /// As [`calibrated_on`], with steering `params` and `band`.
+    fn calibrated_by(
+        f: &[u8],
+        params: SteeringParams,
+        band: PriorBand,
+    ) -> (Steering<W>, Result<(), PriorError>) {
         let mut c = Config::new(W as u16, H as u16, PixelFormat::Gray8);
         c.stripe = Span::new(0, H as u16);
         c.threshold = Threshold::Fixed(100);
@@ -2616,8 +2625,8 @@ mod tests {
         c.ridge = 0;
         let mut d: Detector<W, 100, 200, 64> = Detector::new(c).unwrap();
         let s = d.process_frame(f, W, false).unwrap();
-        let mut st = Steering::new(SteeringParams::default());
-        let r = st.calibrate(d.profile(), &s, &c, PriorBand::uniform(4.0));
+        let mut st = Steering::new(params);
+        let r = st.calibrate(d.profile(), &s, &c, band);
         (st, r)
     }
 
@@ -2626,20 +2635,13 @@ mod tests {
         // Calibrated on a floor whose line (row 30) peaks at 110, with a
         // band of 8 rows: a pitch may move the line that far.
         let calibrate = |face_brightness: f32| {
-            let mut c = Config::new(W as u16, H as u16, PixelFormat::Gray8);
-            c.stripe = Span::new(0, H as u16);
-            c.threshold = Threshold::Fixed(100);
-            c.smooth = 1;
-            c.ridge = 0;
-            let mut d: Detector<W, 100, 200, 64> = Detector::new(c).unwrap();
-            let f = peaked(|_| Some((30, 110)));
-            let s = d.process_frame(&f, W, false).unwrap();
-            let mut st = Steering::new(SteeringParams {
+            let params = SteeringParams {
                 face_brightness,
                 ..SteeringParams::default()
-            });
-            st.calibrate(d.profile(), &s, &c, PriorBand::uniform(8.0))
-                .unwrap();
+            };
+            let floor = peaked(|_| Some((30, 110)));
+            let (st, r) = calibrated_by(&floor, params, PriorBand::uniform(8.0));
+            r.unwrap();
             assert_eq!(st.prior_peak(100), Some(110));
             st
         };
