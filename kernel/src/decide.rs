@@ -1019,11 +1019,12 @@ struct Faces<'a, const W: usize> {
 /// Red at which a sensor is taken as clipped: within 6 % of full scale.
 const CLIP_RED: u8 = 240;
 
-/// The score of a clipped line in `channel`: its peak says how much the
-/// sensor lost, not how bright the line is. For redness that is the
-/// knee's score at [`CLIP_RED`] ([`crate::pixel`]); for the others
-/// `CLIP_RED` itself.
-fn clip_score(channel: Channel) -> u8 {
+/// The score from which a line in `channel` counts as clipped: its peak
+/// then says how much the sensor lost, not how bright the line is, and
+/// [`SteeringParams::face_brightness`] does not compare it. For redness
+/// that is the knee's score at red 240 ([`crate::pixel`]), 96; for the
+/// other channels 240.
+pub fn clip_score(channel: Channel) -> u8 {
     match channel {
         Channel::Redness => CLIP_RED
             .saturating_sub(crate::pixel::CLIP_KNEE)

@@ -486,12 +486,39 @@ pub fn stripe(a: &StripeArgs) -> Result<StripeJson> {
     })
 }
 
+/// Whether the steering can tell a face square to the laser from a pitched
+/// floor by its brightness with this calibration: a face must reach
+/// `face_brightness` times the floor line's peak, and clipped lines are not
+/// compared. `Some(note)` when the floor line is already too bright for
+/// that (in a dark room, most lit ones), saying so.
+fn face_note(out: &StripeJson, channel: laserline_kernel::Channel) -> Option<String> {
+    let mut peaks: Vec<u8> = out.floor_peaks.iter().flatten().copied().collect();
+    if peaks.is_empty() {
+        return None;
+    }
+    peaks.sort_unstable();
+    let median = peaks[peaks.len() / 2];
+    let ratio = laserline_kernel::decide::SteeringParams::default().face_brightness;
+    let clip = laserline_kernel::decide::clip_score(channel);
+    (ratio > 0.0 && median as f32 * ratio >= clip as f32).then(|| {
+        format!(
+            "the floor line peaks at {median} (median over columns): a wall or box face would \
+             have to reach {:.0} to be told from a pitched floor by its brightness, and lines \
+             clip from {clip}, so in this light only the line's rows tell them apart",
+            median as f32 * ratio
+        )
+    })
+}
+
 pub fn run(a: CalibrateArgs) -> Result<ExitCode> {
     match a.what {
         CalibrateCommand::Range(r) => run_range(r),
         CalibrateCommand::Stripe(s) => {
             let out = stripe(&s)?;
             println!("{}", serde_json::to_string(&out)?);
+            if let Some(note) = face_note(&out, parse_channel(&s.channel)?) {
+                eprintln!("laserline: {note}");
+            }
             Ok(ExitCode::SUCCESS)
         }
     }
@@ -530,5 +557,40 @@ mod tests {
             spread.is_some_and(|s| s > most),
             "{spread:?} against {most}"
         );
+    }
+
+    #[test]
+    fn a_floor_line_too_bright_to_compare_is_said() {
+        let out = |peaks: Vec<Option<u8>>| StripeJson {
+            frames: 1,
+            width: peaks.len() as u32,
+            height: 480,
+            stripe: [200, 300],
+            stripe_fractions: String::new(),
+            floor_row: 250.0,
+            floor_rows: vec![Some(250.0); peaks.len()],
+            floor_peaks: peaks,
+            scores: laserline::floor::Scores {
+                channel: "redness".into(),
+                smooth: 11,
+                ridge: 12,
+            },
+            coverage: 1.0,
+            scatter: 0.0,
+        };
+        let redness = laserline_kernel::Channel::Redness;
+        // The real drive's line peaks near 80: a face would need 160, and
+        // redness clips from 96.
+        let note = face_note(&out(vec![Some(78), None, Some(80), Some(83)]), redness).unwrap();
+        assert!(
+            note.contains("peaks at 80") && note.contains("160") && note.contains("96"),
+            "{note}"
+        );
+        // A faint line (a bright room) leaves room for a face.
+        assert_eq!(face_note(&out(vec![Some(30); 4]), redness), None);
+        assert_eq!(face_note(&out(vec![None; 4]), redness), None);
+        // In luma a line clips from 240: 80 leaves room.
+        let luma = laserline_kernel::Channel::Luma;
+        assert_eq!(face_note(&out(vec![Some(80); 4]), luma), None);
     }
 }

@@ -198,8 +198,13 @@ fn stripe_on_clear_floor_frames() {
         .collect();
     let mut args = vec!["calibrate", "stripe"];
     args.extend(files.iter().map(|s| s.as_str()));
-    let v = json(&laserline(&args));
+    let o = laserline(&args);
+    let v = json(&o);
     assert_eq!(v["frames"], 7);
+    // Its line is bright (redness peaks near 80, clipping from 96): no
+    // face can be twice as bright unclipped, and stderr says so.
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("only the line's rows"), "{err}");
     let floor = v["floor_row"].as_f64().unwrap();
     assert!((245.0..=295.0).contains(&floor), "floor row {floor}");
     let [top, bottom] = [
@@ -354,7 +359,13 @@ fn a_bright_wall_within_the_floor_band_stops_with_the_calibrated_peaks() {
         p.to_str().unwrap().to_string()
     };
     let floor_png = save("floor.png", line_frame(w, h, 150, [100, 60, 60]));
-    let cal = json(&laserline(&["calibrate", "stripe", &floor_png]));
+    let o = laserline(&["calibrate", "stripe", &floor_png]);
+    let cal = json(&o);
+    assert!(
+        o.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let peaks = cal["floor_peaks"].as_array().unwrap();
     assert_eq!(peaks.len(), w as usize, "{cal}");
     let mid = peaks[160].as_u64().unwrap();
