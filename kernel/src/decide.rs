@@ -1079,14 +1079,16 @@ fn bright_faces<const W: usize>(
         if x - s < f.min_len as usize {
             continue;
         }
-        let mut n = 0;
+        // The median ratio reaches `ratio` when at most half of them
+        // (rounded down) fall short of it: counted, not sorted.
+        let (mut n, mut short) = (0, 0);
         for c in s..x {
             if let Some((r, _)) = seen(c) {
-                scratch[n] = r;
                 n += 1;
+                short += (r < f.ratio) as usize;
             }
         }
-        if 2 * n < x - s || median(&mut scratch[..n]) < f.ratio {
+        if 2 * n < x - s || short > n / 2 {
             continue;
         }
         let mut n = 0;
