@@ -408,8 +408,6 @@ pub struct Steering<const W: usize> {
     prior_of: Option<(u16, PriorBand)>,
     /// This frame's floor row per column.
     floor: [f32; W],
-    /// Working space for medians.
-    scratch: [f32; W],
     held: Option<Decision>,
     pending: Option<(Decision, u8)>,
 }
@@ -426,7 +424,6 @@ impl<const W: usize> Steering<W> {
             prior_peak: [0; W],
             prior_of: None,
             floor: [f32::NAN; W],
-            scratch: [0.0; W],
             held: None,
             pending: None,
         }
@@ -770,7 +767,6 @@ impl<const W: usize> Steering<W> {
             if let Some((prior, _)) = prior {
                 floor_cols -= bright_faces(
                     &mut self.class[..w],
-                    &mut self.scratch[..w],
                     Faces {
                         profile,
                         prior,
@@ -1039,11 +1035,7 @@ pub fn clip_score(channel: Channel) -> u8 {
 /// calibration's (medians over the stretch): a surface square to the laser,
 /// which the fit took for a tilted floor. See
 /// [`SteeringParams::face_brightness`]. Returns how many columns it marked.
-fn bright_faces<const W: usize>(
-    class: &mut [Class],
-    scratch: &mut [f32],
-    f: Faces<'_, W>,
-) -> usize {
+fn bright_faces<const W: usize>(class: &mut [Class], f: Faces<'_, W>) -> usize {
     let w = class.len();
     // Column `x`'s segment on the floor line: its peak over the
     // calibration's, and its displacement from the calibrated floor.
@@ -1091,21 +1083,24 @@ fn bright_faces<const W: usize>(
         if 2 * n < x - s || short > n / 2 {
             continue;
         }
-        let mut n = 0;
+        // Likewise the median displacement beyond the tolerance, one way
+        // or the other: at most half of them not beyond it.
+        let (mut n, mut not_up, mut not_down) = (0, 0, 0);
         for c in s..x {
             if let Some((_, d)) = seen(c).filter(|(_, d)| d.is_finite()) {
-                scratch[n] = d;
                 n += 1;
+                not_up += (d >= -f.tol) as usize;
+                not_down += (d <= f.tol) as usize;
             }
         }
-        if n == 0 {
+        let up = if n > 0 && not_up <= n / 2 {
+            true
+        } else if n > 0 && not_down <= n / 2 {
+            false
+        } else {
             continue;
-        }
-        let d = median(&mut scratch[..n]);
-        if libm::fabsf(d) <= f.tol {
-            continue;
-        }
-        let kind = if (d < 0.0) == f.nearer_is_up {
+        };
+        let kind = if up == f.nearer_is_up {
             Class::Near
         } else {
             Class::Far
@@ -1114,12 +1109,6 @@ fn bright_faces<const W: usize>(
         marked += x - s;
     }
     marked
-}
-
-/// The median of `v` (not empty), which it reorders.
-fn median(v: &mut [f32]) -> f32 {
-    v.sort_unstable_by(f32::total_cmp);
-    v[v.len() / 2]
 }
 
 /// Share of a gap's columns whose peaks must lie on the floor line for the
