@@ -4,7 +4,7 @@
 //! per column, with the `scores` they were measured in).
 
 use anyhow::{bail, Context, Result};
-use laserline_kernel::{Channel, Config};
+use laserline_kernel::Config;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -38,14 +38,7 @@ impl Scores {
     /// The scores `cfg` makes.
     pub fn of(cfg: &Config) -> Scores {
         Scores {
-            channel: match cfg.channel {
-                Channel::Red => "red",
-                Channel::Redness => "redness",
-                Channel::Luma => "luma",
-                Channel::Cr => "cr",
-                _ => "other",
-            }
-            .to_string(),
+            channel: crate::options::channel_name(cfg.channel).to_string(),
             smooth: cfg.smooth,
             ridge: cfg.ridge,
         }
@@ -216,7 +209,7 @@ mod tests {
         cfg.smooth = 11;
         cfg.ridge = 12;
         assert_eq!(f.peaks_for(&cfg).unwrap(), Some(&[Some(90), None][..]));
-        cfg.channel = Channel::Red;
+        cfg.channel = laserline_kernel::Channel::Red;
         let e = f.peaks_for(&cfg).unwrap_err();
         assert!(e.contains("floor.json") && e.contains("channel red"), "{e}");
         let old = Floor::parse(p, r#"{"width":1,"height":10,"floor_rows":[5.0]}"#).unwrap();

@@ -177,14 +177,27 @@ pub fn parse_rig(s: &str) -> Result<(f32, f32, f32)> {
     Ok((c, l, f))
 }
 
+/// `--channel`'s names.
+const CHANNELS: [(&str, Channel); 4] = [
+    ("red", Channel::Red),
+    ("redness", Channel::Redness),
+    ("luma", Channel::Luma),
+    ("cr", Channel::Cr),
+];
+
 pub fn parse_channel(s: &str) -> Result<Channel> {
-    Ok(match s {
-        "red" => Channel::Red,
-        "redness" => Channel::Redness,
-        "luma" => Channel::Luma,
-        "cr" => Channel::Cr,
-        _ => bail!("--channel {s:?}: expected red, redness, luma or cr"),
-    })
+    match CHANNELS.iter().find(|(name, _)| *name == s) {
+        Some(&(_, c)) => Ok(c),
+        None => bail!("--channel {s:?}: expected red, redness, luma or cr"),
+    }
+}
+
+/// The `--channel` name of `c` (`other` for a channel it has none for).
+pub fn channel_name(c: Channel) -> &'static str {
+    CHANNELS
+        .iter()
+        .find(|(_, k)| *k == c)
+        .map_or("other", |(name, _)| name)
 }
 
 pub fn parse_threshold(s: &str) -> Result<Threshold> {
@@ -402,6 +415,15 @@ pub fn test_args(flags: &[&str]) -> DetectArgs {
 mod tests {
     use super::*;
     use test_args as args;
+
+    #[test]
+    fn channel_names_go_both_ways() {
+        for name in ["red", "redness", "luma", "cr"] {
+            assert_eq!(channel_name(parse_channel(name).unwrap()), name);
+        }
+        let e = parse_channel("blue").unwrap_err().to_string();
+        assert!(e.contains("\"blue\"") && e.contains("redness"), "{e}");
+    }
 
     #[test]
     fn the_floor_band_from_the_tilt_limits_of_the_build() {
