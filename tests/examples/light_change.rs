@@ -6,7 +6,7 @@
 //! --release -p laserline-tests --example light_change -- SEED FROM TO LUX`.
 use laserline_kernel::decide::SteeringParams;
 use laserline_kernel::Decision;
-use laserline_tests::pipeline::{product_decision, Product};
+use laserline_tests::pipeline::{product_decision, scene_params, Product};
 use laserline_tests::sim::{random_scene, shoot};
 
 fn main() {
@@ -26,15 +26,12 @@ fn main() {
         let t = &shot.truth;
         let mut cs = scene.clone();
         cs.lux = cal_lux;
-        let up = scene.rig.camera_height < scene.rig.laser_height;
-        let params = |fb: f32| SteeringParams {
-            nearer_is_up: up,
-            hysteresis: None,
-            face_brightness: fb,
-            ..SteeringParams::default()
+        let params = |face_brightness: f32| SteeringParams {
+            face_brightness,
+            ..scene_params(&scene)
         };
         let (Some(mut on), Some(mut off)) = (
-            Product::calibrated_with(&cs, params(2.0)),
+            Product::calibrated_with(&cs, params(SteeringParams::default().face_brightness)),
             Product::calibrated_with(&cs, params(0.0)),
         ) else {
             continue;

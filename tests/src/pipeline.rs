@@ -243,7 +243,7 @@ impl Product {
 }
 
 /// The steering parameters of `scene`'s robot ([`Product::for_scene`]).
-fn scene_params(scene: &Scene) -> SteeringParams {
+pub fn scene_params(scene: &Scene) -> SteeringParams {
     SteeringParams {
         nearer_is_up: scene.rig.camera_height < scene.rig.laser_height,
         hysteresis: None,
