@@ -393,7 +393,9 @@ enum Class {
 /// 5. **The corridor** is blocked when its gap columns exceed the tolerance.
 ///    Gaps outside the corridor never make it turn. When blocked, the robot
 ///    turns to the side (left or right of the corridor's centre) with
-///    clearly more floor, else stops.
+///    clearly more floor, else stops. A side's floor does not count the
+///    [`EDGE_SPREAD`] floor columns beside each gap, where the optics
+///    spread the line's light past its end.
 /// 6. `Stop` when there is no usable line, on overflow, or on any fault.
 pub struct Steering<const W: usize> {
     params: SteeringParams,
@@ -865,6 +867,8 @@ impl<const W: usize> Steering<W> {
                 }
             }
         }
+        let (trim_l, trim_r) = edge_columns(&self.class[..w], &gaps, centre);
+        let (free_l, free_r) = (free_l.saturating_sub(trim_l), free_r.saturating_sub(trim_r));
         let corridor_w = cfg.corridor.len().max(1) as f32;
         let corridor_blocked = blocked_cols as f32 > p.corridor_tolerance * corridor_w;
         let left_w = centre.max(1) as f32;
@@ -890,6 +894,46 @@ impl<const W: usize> Steering<W> {
             gaps,
         }
     }
+}
+
+/// Floor columns beside each end of a gap that do not count as a side's
+/// free floor. A line's light reaches past its end: the optics blur it
+/// (and a clipped line blooms), and a column the edge only partly covers
+/// still shows the floor's line in its other part. On the simulated
+/// scenes the gaps' edges lay a column and a half inside the truth's on
+/// each side (the `edge_bias` example, seed 2: mean +1.5 columns on the
+/// left, −1.4 on the right, with the row smoothing at 1, 5, 11 or 21
+/// columns alike: it is not the smoothing's spread). Over seeds 1–6
+/// (3600 scenes) taking 2 such columns off a side's floor turned 12 more
+/// of the blocked scenes with a clearly freer side the right way (1176 →
+/// 1188 of 1260; the margin was missed by a few columns) for 3 fewer
+/// stops where neither side is (838 → 835 of 961), and changed no
+/// forward decision: it does not touch the corridor's test. 1 column:
+/// 1183 and 834; 3: 1187 and 834.
+pub const EDGE_SPREAD: u16 = 2;
+
+/// The floor columns within [`EDGE_SPREAD`] of a gap in `gaps` (sorted,
+/// disjoint), each counted once, left and right of `centre`.
+fn edge_columns(class: &[Class], gaps: &[Gap], centre: u16) -> (u32, u32) {
+    let width = class.len() as u16;
+    let (mut left, mut right) = (0u32, 0u32);
+    // Columns before `done` are counted already (two gaps close together).
+    let mut done = 0u16;
+    for g in gaps {
+        let before = g.left.saturating_sub(EDGE_SPREAD).max(done)..g.left;
+        let after = g.right.max(done)..g.right.saturating_add(EDGE_SPREAD).min(width);
+        done = after.end;
+        for c in before.chain(after) {
+            if class.get(c as usize) == Some(&Class::Floor) {
+                if c < centre {
+                    left += 1;
+                } else {
+                    right += 1;
+                }
+            }
+        }
+    }
+    (left, right)
 }
 
 /// How many σ of the floor columns' scatter a step must reach
@@ -2077,6 +2121,47 @@ mod tests {
         assert_eq!((g.left, g.right, g.kind), (70, 130, GapKind::Obstacle));
         assert_eq!(v.gaps[1].kind, GapKind::Hole);
         assert_eq!(v.gaps[1].row, None);
+    }
+
+    #[test]
+    fn the_floor_beside_a_gap_is_not_a_sides_free_floor() {
+        // A box over 70..90 (corridor 60..140, centre 100): 20 of the left
+        // half's 100 columns, and the EDGE_SPREAD floor columns beside
+        // each end, are not its free floor. Without those, 0.8 against 1.0
+        // would miss the side margin (0.2) by nothing and stop.
+        let v = decide_frame(&frame(|x| {
+            Some(if (70..90).contains(&x) { 15 } else { 35 })
+        }));
+        assert_eq!(spans(&v), [(70, 90, GapKind::Obstacle)]);
+        let edges = 2.0 * EDGE_SPREAD as f32;
+        assert_eq!(v.free_left, (100.0 - 20.0 - edges) / 100.0, "{v:?}");
+        assert_eq!(v.free_right, 1.0);
+        assert_eq!((v.decision, v.reason), (Decision::Right, Reason::Blocked));
+    }
+
+    #[test]
+    fn edge_columns_count_each_floor_column_once() {
+        use Class::{Floor, Missing, Near};
+        let gap = |left, right| Gap {
+            left,
+            right,
+            kind: GapKind::Obstacle,
+            row: None,
+            seen: 0,
+        };
+        let mut class = [Floor; 40];
+        class[10..14].fill(Near);
+        class[17..20].fill(Near);
+        // Not floor beside the second gap's right end: not counted.
+        class[20] = Missing;
+        class[38..].fill(Near);
+        let gaps = [gap(10, 14), gap(17, 20), gap(38, 40)];
+        // Left of 16: 8, 9 and 14, 15 (15 is also before the second gap:
+        // counted once); right: 16, 21 (20 is missing), 36, 37; the frame
+        // ends at 40.
+        assert_eq!(edge_columns(&class, &gaps, 16), (4, 4));
+        assert_eq!(edge_columns(&class, &[gap(0, 40)], 16), (0, 0));
+        assert_eq!(edge_columns(&class, &[], 16), (0, 0));
     }
 
     #[test]

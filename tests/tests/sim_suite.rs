@@ -10,12 +10,13 @@
 //! scenes with a clearly freer side. They are printed with the table, met
 //! or not. What is asserted is the issue's targets, which this seed meets,
 //! and a floor under today's stop count (seed 1, 500 scenes: calibrated
-//! false forward 0.7 % (2/306), false turn 1.0 % (2/194; 3 before a candidate
-//! floor's own support had to lie on its side of the best line), direction 95.3 %
-//! (164/172), and stop where neither side is
-//! clearly freer 88.1 % (118/134; 121 before the stripe was widened to
+//! false forward 0.3 % (1/306), false turn 1.0 % (2/194; 3 before a candidate
+//! floor's own support had to lie on its side of the best line), direction 95.9 %
+//! (165/172; 164 before the floor columns beside a gap stopped counting as
+//! a side's free floor, `decide::EDGE_SPREAD`), and stop where neither side is
+//! clearly freer 88.8 % (119/134; 121 before the stripe was widened to
 //! every row the floor band allows, 119 before a box face's steps within
-//! the floor tolerance made it an obstacle): the issue sets no target for it, but
+//! the floor tolerance made it an obstacle, 118 just after): the issue sets no target for it, but
 //! without it direction could be bought by turning whenever blocked), so
 //! that no change makes it worse unnoticed, and that ours beats the thesis
 //! on the same scenes on the issue's three counts (the thesis never
@@ -49,8 +50,8 @@ const SEED: u64 = 1;
 const SCENES: u64 = 500;
 
 /// Regression floors for the calibrated product (see the module docs):
-/// the issue's three targets, which this seed meets (0.7 %, 1.5 %, 95.3 %:
-/// one more direction miss fails), and a floor for stopping.
+/// the issue's three targets, which this seed meets (0.3 %, 1.0 %, 95.9 %:
+/// two more direction misses fail), and a floor for stopping.
 const MAX_FALSE_FORWARD: f64 = 0.01;
 const MAX_FALSE_TURN: f64 = 0.03;
 const MIN_DIRECTION: f64 = 0.95;
