@@ -2949,6 +2949,52 @@ mod tests {
             }
         }
 
+        /// `edge_columns` counts exactly the floor columns within
+        /// `EDGE_SPREAD` of a gap's end, each once, on its side of the
+        /// centre: never more than a side's floor.
+        #[test]
+        fn edge_columns_are_the_floor_beside_the_gaps(
+            floor in proptest::collection::vec(proptest::prelude::any::<bool>(), 0..300),
+            centre in 0u16..320,
+        ) {
+            let class: std::vec::Vec<Class> = floor
+                .iter()
+                .map(|&f| if f { Class::Floor } else { Class::Near })
+                .collect();
+            // The gaps: every stretch of non-floor columns.
+            let mut gaps = std::vec::Vec::new();
+            let mut x = 0;
+            while x < class.len() {
+                let s = x;
+                while x < class.len() && class[x] != Class::Floor {
+                    x += 1;
+                }
+                if x > s {
+                    gaps.push(Gap { left: s as u16, right: x as u16, kind: GapKind::Hole, row: None, seen: 0 });
+                }
+                x += 1;
+            }
+            let k = EDGE_SPREAD as usize;
+            let near = |c: usize| gaps.iter().any(|g| {
+                let (l, r) = (g.left as usize, g.right as usize);
+                (c < l && l - c <= k) || (c >= r && c - r < k)
+            });
+            let (mut l, mut r, mut fl, mut fr) = (0u32, 0u32, 0u32, 0u32);
+            for (c, cl) in class.iter().enumerate() {
+                if *cl != Class::Floor {
+                    continue;
+                }
+                let left = c < centre as usize;
+                if left { fl += 1 } else { fr += 1 }
+                if near(c) {
+                    if left { l += 1 } else { r += 1 }
+                }
+            }
+            let got = edge_columns(&class, &gaps, centre);
+            proptest::prop_assert_eq!(got, (l, r));
+            proptest::prop_assert!(got.0 <= fl && got.1 <= fr);
+        }
+
         /// Any rows at all (NaN, infinities, huge values, any height): no
         /// panic, and the only change is points set to NaN; a floor line
         /// with fewer than a third of the columns off it keeps every point
