@@ -900,9 +900,8 @@ impl<const W: usize> Steering<W> {
 /// free floor. A line's light reaches past its end: the optics blur it
 /// (and a clipped line blooms), and a column the edge only partly covers
 /// still shows the floor's line in its other part. On the simulated
-/// scenes (640 columns wide: at other widths this was not measured, and
-/// the blur in columns depends on the sensor's binning more than on the
-/// width) the gaps' edges lay a column and a half inside the truth's on
+/// scenes (640 columns wide; other widths were not measured) the gaps'
+/// edges lay a column and a half inside the truth's on
 /// each side (the `edge_bias` example, seed 2: mean +1.5 columns on the
 /// left, −1.4 on the right, with the row smoothing at 1, 5, 11 or 21
 /// columns alike: it is not the smoothing's spread). Over seeds 1–6
