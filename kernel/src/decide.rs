@@ -394,8 +394,8 @@ enum Class {
 ///    Gaps outside the corridor never make it turn. When blocked, the robot
 ///    turns to the side (left or right of the corridor's centre) with
 ///    clearly more floor, else stops. A side's floor does not count the
-///    [`EDGE_SPREAD`] floor columns beside each gap, where the optics
-///    spread the line's light past its end.
+///    floor columns beside each gap ([`edge_spread`]: 2 at 640 wide),
+///    where the optics spread the line's light past its end.
 /// 6. `Stop` when there is no usable line, on overflow, or on any fault.
 pub struct Steering<const W: usize> {
     params: SteeringParams,
@@ -867,7 +867,8 @@ impl<const W: usize> Steering<W> {
                 }
             }
         }
-        let (trim_l, trim_r) = edge_columns(&self.class[..w], &gaps, centre);
+        let spread = edge_spread(width);
+        let (trim_l, trim_r) = edge_columns(&self.class[..w], &gaps, centre, spread);
         let (free_l, free_r) = (free_l.saturating_sub(trim_l), free_r.saturating_sub(trim_r));
         let corridor_w = cfg.corridor.len().max(1) as f32;
         let corridor_blocked = blocked_cols as f32 > p.corridor_tolerance * corridor_w;
@@ -897,32 +898,41 @@ impl<const W: usize> Steering<W> {
 }
 
 /// Floor columns beside each end of a gap that do not count as a side's
-/// free floor. A line's light reaches past its end: the optics blur it
+/// free floor, for a frame `width` columns wide: one per 320 columns, at
+/// least one. A line's light reaches past its end: the optics blur it
 /// (and a clipped line blooms), and a column the edge only partly covers
 /// still shows the floor's line in its other part. On the simulated
-/// scenes (640 columns wide; other widths were not measured) the gaps'
-/// edges lay a column and a half inside the truth's on
-/// each side (the `edge_bias` example, seed 2: mean +1.5 columns on the
-/// left, −1.4 on the right, with the row smoothing at 1, 5, 11 or 21
-/// columns alike: it is not the smoothing's spread). Over seeds 1–6
-/// (3600 scenes) taking 2 such columns off a side's floor turned 12 more
-/// of the blocked scenes with a clearly freer side the right way (1176 →
-/// 1188 of 1260; the margin was missed by a few columns) for 3 fewer
-/// stops where neither side is (838 → 835 of 961), and changed no
-/// forward decision: it does not touch the corridor's test. 1 column:
-/// 1183 and 834; 3: 1187 and 834.
-pub const EDGE_SPREAD: u16 = 2;
+/// scenes the gaps' edges lay a column and a half inside the truth's on
+/// each side at 640 columns (the `edge_bias` example, seed 2: mean +1.5
+/// on the left, −1.4 on the right, with the row smoothing at 1, 5, 11 or
+/// 21 columns alike: it is not the smoothing's spread), and 0.9 at 320.
+/// Over seeds 1–6 at 640×480 (3600 scenes) taking 2 such columns off a
+/// side's floor turned 12 more of the blocked scenes with a clearly freer
+/// side the right way (1176 → 1188 of 1260; the margin was missed by a
+/// few columns) for 3 fewer stops where neither side is (838 → 835 of
+/// 961), and changed no forward decision: it does not touch the
+/// corridor's test. 1 column: 1183 and 834; 3: 1187 and 834. At 320×240
+/// (seeds 1–3, 1800 scenes) 1 column: direction 559 → 561 of 624, stop
+/// right 430 → 423 of 496; 2: 556 and 422.
+pub const fn edge_spread(width: u16) -> u16 {
+    let s = width / 320;
+    if s == 0 {
+        1
+    } else {
+        s
+    }
+}
 
-/// The floor columns within [`EDGE_SPREAD`] of a gap in `gaps` (sorted,
+/// The floor columns within `spread` of a gap in `gaps` (sorted,
 /// disjoint), each counted once, left and right of `centre`.
-fn edge_columns(class: &[Class], gaps: &[Gap], centre: u16) -> (u32, u32) {
+fn edge_columns(class: &[Class], gaps: &[Gap], centre: u16, spread: u16) -> (u32, u32) {
     let width = class.len() as u16;
     let (mut left, mut right) = (0u32, 0u32);
     // Columns before `done` are counted already (two gaps close together).
     let mut done = 0u16;
     for g in gaps {
-        let before = g.left.saturating_sub(EDGE_SPREAD).max(done)..g.left;
-        let after = g.right.max(done)..g.right.saturating_add(EDGE_SPREAD).min(width);
+        let before = g.left.saturating_sub(spread).max(done)..g.left;
+        let after = g.right.max(done)..g.right.saturating_add(spread).min(width);
         done = after.end;
         for c in before.chain(after) {
             if class.get(c as usize) == Some(&Class::Floor) {
@@ -2127,14 +2137,14 @@ mod tests {
     #[test]
     fn the_floor_beside_a_gap_is_not_a_sides_free_floor() {
         // A box over 70..90 (corridor 60..140, centre 100): 20 of the left
-        // half's 100 columns, and the EDGE_SPREAD floor columns beside
+        // half's 100 columns, and the edge_spread floor columns beside
         // each end, are not its free floor. Without those, 0.8 against 1.0
         // would miss the side margin (0.2) by nothing and stop.
         let v = decide_frame(&frame(|x| {
             Some(if (70..90).contains(&x) { 15 } else { 35 })
         }));
         assert_eq!(spans(&v), [(70, 90, GapKind::Obstacle)]);
-        let edges = 2.0 * EDGE_SPREAD as f32;
+        let edges = 2.0 * edge_spread(W as u16) as f32;
         assert_eq!(v.free_left, (100.0 - 20.0 - edges) / 100.0, "{v:?}");
         assert_eq!(v.free_right, 1.0);
         assert_eq!((v.decision, v.reason), (Decision::Right, Reason::Blocked));
@@ -2160,9 +2170,15 @@ mod tests {
         // Left of 16: 8, 9 and 14, 15 (15 is also before the second gap:
         // counted once); right: 16, 21 (20 is missing), 36, 37; the frame
         // ends at 40.
-        assert_eq!(edge_columns(&class, &gaps, 16), (4, 4));
-        assert_eq!(edge_columns(&class, &[gap(0, 40)], 16), (0, 0));
-        assert_eq!(edge_columns(&class, &[], 16), (0, 0));
+        assert_eq!(edge_columns(&class, &gaps, 16, 2), (4, 4));
+        assert_eq!(edge_columns(&class, &[gap(0, 40)], 16, 2), (0, 0));
+        assert_eq!(edge_columns(&class, &[], 16, 2), (0, 0));
+        // One column: 9, 14 left; 16 and 37 right (20, missing, is the
+        // only one beside the second gap's right end).
+        assert_eq!(edge_columns(&class, &gaps, 16, 1), (2, 2));
+        assert_eq!(edge_spread(200), 1);
+        assert_eq!(edge_spread(640), 2);
+        assert_eq!(edge_spread(1640), 5);
     }
 
     #[test]
@@ -2951,12 +2967,13 @@ mod tests {
         }
 
         /// `edge_columns` counts exactly the floor columns within
-        /// `EDGE_SPREAD` of a gap's end, each once, on its side of the
-        /// centre: never more than a side's floor.
+        /// `spread` of a gap's end, each once, on its side of the centre:
+        /// never more than a side's floor.
         #[test]
         fn edge_columns_are_the_floor_beside_the_gaps(
             floor in proptest::collection::vec(proptest::prelude::any::<bool>(), 0..300),
             centre in 0u16..320,
+            spread in 0u16..6,
         ) {
             let class: std::vec::Vec<Class> = floor
                 .iter()
@@ -2975,7 +2992,7 @@ mod tests {
                 }
                 x += 1;
             }
-            let k = EDGE_SPREAD as usize;
+            let k = spread as usize;
             let near = |c: usize| gaps.iter().any(|g| {
                 let (l, r) = (g.left as usize, g.right as usize);
                 (c < l && l - c <= k) || (c >= r && c - r < k)
@@ -2991,7 +3008,7 @@ mod tests {
                     if left { l += 1 } else { r += 1 }
                 }
             }
-            let got = edge_columns(&class, &gaps, centre);
+            let got = edge_columns(&class, &gaps, centre, spread);
             proptest::prop_assert_eq!(got, (l, r));
             proptest::prop_assert!(got.0 <= fl && got.1 <= fr);
         }

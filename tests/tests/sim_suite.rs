@@ -13,7 +13,7 @@
 //! false forward 0.3 % (1/306), false turn 1.0 % (2/194; 3 before a candidate
 //! floor's own support had to lie on its side of the best line), direction 95.9 %
 //! (165/172; 164 before the floor columns beside a gap stopped counting as
-//! a side's free floor, `decide::EDGE_SPREAD`), and stop where neither side is
+//! a side's free floor, `decide::edge_spread`), and stop where neither side is
 //! clearly freer 88.8 % (119/134; 121 before the stripe was widened to
 //! every row the floor band allows, 119 before a box face's steps within
 //! the floor tolerance made it an obstacle, 118 just after): the issue sets no target for it, but
