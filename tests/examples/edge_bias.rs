@@ -1,6 +1,7 @@
 //! Where the calibrated product puts gap edges against the truth's
 //! (debugging aid): `cargo run --release -p laserline-tests --example
-//! edge_bias -- SEED N`. For every truth run of blocking columns, the
+//! edge_bias -- SEED N [WIDTH HEIGHT]` (640 480 unless given). For every
+//! truth run of blocking columns, the
 //! nearest reported gap's left and right edges minus the truth's, and the
 //! free columns per side minus the truth's.
 use laserline_tests::pipeline::{product_decision, Product};
@@ -16,10 +17,15 @@ fn main() {
         a.first().copied().unwrap_or(1),
         a.get(1).copied().unwrap_or(200),
     );
+    let (width, height) = (
+        a.get(2).copied().unwrap_or(640) as u32,
+        a.get(3).copied().unwrap_or(480) as u32,
+    );
+    let half = width / 2;
     let mut hist: [BTreeMap<i32, u32>; 2] = Default::default();
     let (mut side_err, mut sides) = (0i64, 0i64);
     for i in 0..n {
-        let scene = random_scene(seed, i, 640, 480);
+        let scene = random_scene(seed, i, width, height);
         let shot = shoot(&scene);
         let Some(mut p) = Product::calibrated_for_scene(&scene) else {
             continue;
@@ -57,9 +63,9 @@ fn main() {
                 }
             }
         }
-        let ours = [v.free_left * 320.0, v.free_right * 320.0];
+        let ours = [v.free_left * half as f32, v.free_right * half as f32];
         for (o, tr) in ours.iter().zip([t.free_left, t.free_right]) {
-            if tr < 320 {
+            if tr < half {
                 side_err += (o.round() as i64) - tr as i64;
                 sides += 1;
             }
