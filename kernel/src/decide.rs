@@ -903,9 +903,10 @@ impl<const W: usize> Steering<W> {
 /// (and a clipped line blooms), and a column the edge only partly covers
 /// still shows the floor's line in its other part. On the simulated
 /// scenes the gaps' edges lay a column and a half inside the truth's on
-/// each side at 640 columns (the `edge_bias` example, seed 2: mean +1.5
-/// on the left, −1.4 on the right, with the row smoothing at 1, 5, 11 or
-/// 21 columns alike: it is not the smoothing's spread), and 0.9 at 320.
+/// each side at 640 columns (the `edge_bias` example, seed 2, 400
+/// scenes: mean +1.5 to +1.7 on the left and −1.3 to −1.7 on the right
+/// with the row smoothing at 1, 5, 11 or 21 columns: not the smoothing's
+/// spread), and 0.9 at 320. At 1640 (5 columns) it was not measured.
 /// Over seeds 1–6 at 640×480 (3600 scenes) taking 2 such columns off a
 /// side's floor turned 12 more of the blocked scenes with a clearly freer
 /// side the right way (1176 → 1188 of 1260; the margin was missed by a
