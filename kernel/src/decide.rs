@@ -1361,10 +1361,17 @@ fn fit_floor(
                 })
                 .count()
         };
+        // Of those, the one with the most floor of its own: a short red
+        // mark that happens to lie nearer the calibrated row must not
+        // outvote the floor beside a box (it did when the closest won).
         let mut pick = main;
+        let mut pick_n = 0usize;
         for &(n, c) in cands.iter().chain(&bridges) {
-            if n >= good && farther(&c, &main) && dev(&c) < dev(&pick) && own(&c) >= good {
-                pick = c;
+            if n >= good && farther(&c, &main) && dev(&c) < dev(&main) {
+                let o = own(&c);
+                if o >= good && (o > pick_n || (o == pick_n && dev(&c) < dev(&pick))) {
+                    (pick, pick_n) = (c, o);
+                }
             }
         }
         if pick == main {
@@ -2723,6 +2730,39 @@ mod tests {
         let mut st = Steering::new(params);
         let r = st.calibrate(d.profile(), &s, &c, band);
         (st, r)
+    }
+
+    #[test]
+    fn the_floor_beside_a_wide_box_is_the_farther_line_with_most_floor_of_its_own() {
+        // Calibrated at row 30 (band 8). Pitched, the floor is at row 27;
+        // a box 5 rows nearer covers 120 of the 200 columns (the
+        // best-supported line), and a short red mark on the floor's right
+        // end happens to lie at the calibrated row. Both are farther than
+        // the box and closer to the calibration; the mark is closer still,
+        // but 10 columns against the floor's 70.
+        // A tolerance of a row, so that no line crossing from the box's
+        // face to the floor explains more than the box.
+        let params = SteeringParams {
+            floor_tolerance: Some(1.0),
+            ..SteeringParams::default()
+        };
+        let cal = peaked(|_| Some((30, 110)));
+        let (mut st, r) = calibrated_by(&cal, params, PriorBand::uniform(8.0));
+        r.unwrap();
+        let f = peaked(|x| {
+            Some(match x {
+                0..120 => (22, 110),
+                180..190 => (30, 110),
+                _ => (27, 110),
+            })
+        });
+        let v = raw_verdict(&f, &mut st);
+        assert_eq!(
+            spans(&v),
+            [(0, 120, GapKind::Obstacle), (180, 190, GapKind::Hole)],
+            "{v:?}"
+        );
+        assert_eq!(v.decision, Decision::Right, "{v:?}");
     }
 
     #[test]
