@@ -1198,6 +1198,56 @@ fn continues<const W: usize>(profile: &LineProfile<W>, x: u16, width: u16, row: 
 /// The last refinements take points this many tolerances away.
 const REFINE_NARROW: f32 = 0.5;
 
+/// Whether the points `line` explains (within `tol`) slope as `line` does
+/// on either side of the widest break between them: a floor seen on both
+/// sides of something in the middle is one tilted line, and each stretch of
+/// it slopes with it; a line crossing from one flat line to another a few
+/// rows away (a box's face and the floor beyond it) meets each at an angle.
+/// A side with fewer than 8 points, or spanning fewer than 16 columns, is
+/// not judged.
+fn ends_follow(width: u16, tol: f32, rel: &dyn Fn(u16) -> Option<f32>, line: &FloorLine) -> bool {
+    let on = |x: u16| rel(x).filter(|r| libm::fabsf(r - line.row(x as f32)) <= tol);
+    // The widest break between consecutive points: the sides are the
+    // points before `cut` and from it.
+    let (mut prev, mut cut, mut widest) = (None::<u16>, 0u16, 0u16);
+    for x in (0..width).filter(|&x| on(x).is_some()) {
+        if let Some(p) = prev {
+            if x - p > widest {
+                (widest, cut) = (x - p, x);
+            }
+        }
+        prev = Some(x);
+    }
+    // Least-squares slope of the points in `xs` (x taken from the range's
+    // start, for precision), when there are enough to judge.
+    let slope = |xs: core::ops::Range<u16>| -> Option<f32> {
+        let x0 = xs.start as f32;
+        let (mut k, mut sx, mut sy, mut sxx, mut sxy) = (0u32, 0f32, 0f32, 0f32, 0f32);
+        let (mut lo, mut hi) = (u16::MAX, 0u16);
+        for x in xs {
+            if let Some(r) = on(x) {
+                let u = x as f32 - x0;
+                k += 1;
+                sx += u;
+                sy += r;
+                sxx += u * u;
+                sxy += u * r;
+                (lo, hi) = (lo.min(x), hi.max(x));
+            }
+        }
+        if k < 8 || hi - lo < 16 {
+            return None;
+        }
+        let k = k as f32;
+        let d = k * sxx - sx * sx;
+        (d > 0.0).then(|| (k * sxy - sx * sy) / d)
+    };
+    let b = line.b;
+    let follows =
+        |s: Option<f32>| s.is_none_or(|s| libm::fabsf(s - b) <= 0.5 * libm::fabsf(b) + 0.002);
+    follows(slope(0..cut)) && follows(slope(cut..width))
+}
+
 /// With a prior, the support (fraction of the width) a candidate floor line
 /// needs to count.
 const PRIOR_SUPPORT: f32 = 0.03;
@@ -1247,10 +1297,13 @@ fn fit_floor(
         heapless::Vec::new();
     // With a prior: lines through pairs two thirds of the width apart, so
     // that the floor on both sides of a box a third of the view or wider is
-    // a candidate of its own. They are only ever the floor *around*
-    // something the best line explains, never that best line: at that span
-    // a line within the roll's band also bridges a box's flat line and the
-    // floor beyond it, a few rows apart, and takes both for floor.
+    // a candidate of its own. Mostly they are the floor *around* something
+    // the best line explains, not that best line: at that span a line
+    // within the roll's band also bridges a box's flat line and the floor
+    // beyond it, a few rows apart, and takes both for floor. A bridge is
+    // the best line only when it explains a quarter more than any shorter
+    // one and each stretch of its points slopes with it ([`ends_follow`]):
+    // a rolled floor on both sides of a box too wide for a shorter pair.
     let mut bridges: heapless::Vec<(usize, FloorLine), { CANDIDATES as usize / 2 }> =
         heapless::Vec::new();
     let mut best = 0usize;
@@ -1341,7 +1394,21 @@ fn fit_floor(
                 _ => Some((n, c)),
             };
         }
-        let (_, main) = top?;
+        let (main_n, mut main) = top?;
+        // A bridge with a quarter more support than any shorter line, whose
+        // points on either side slope with it: the floor on both sides of
+        // something in the middle of the view, rolled. Over seeds 1–6
+        // (3600 scenes, 640×480) 34 more of the 961 blocked scenes with
+        // neither side clearly freer stop (837 → 871), and no forward
+        // decision changes. Without the slope test 39 more, but a bright
+        // face over most of the view and the floor beside it, a few rows
+        // apart, become one line (`a_bright_face_taken_…`).
+        let mut most = main_n;
+        for &(n, c) in bridges.iter() {
+            if 4 * n >= 5 * main_n && n > most && ends_follow(width, tol, &rel, &c) {
+                (most, main) = (n, c);
+            }
+        }
         // Support of `c` among the columns `main` does not explain, on the
         // side of `main` that `c` takes in the middle: the floor beside a
         // wide obstacle (farther than the obstacle's line where it is
@@ -2763,6 +2830,37 @@ mod tests {
             "{v:?}"
         );
         assert_eq!(v.decision, Decision::Right, "{v:?}");
+    }
+
+    #[test]
+    fn a_rolled_floor_on_both_sides_of_a_wide_box_is_one_line() {
+        // Calibrated level (row 30, band 8 rows); the robot has rolled, so
+        // the floor runs from row 26 to 34. A box 80 columns wide in the
+        // middle, its face 15 rows nearer (outside the band), leaves 60
+        // columns of floor on either side: no two floor points a third of
+        // the width apart lie on the same side, and a level line through
+        // the left floor explains as much as any shorter candidate.
+        let cal = peaked(|_| Some((30, 110)));
+        let params = SteeringParams::default();
+        let (mut st, r) = calibrated_by(&cal, params, PriorBand::uniform(8.0));
+        r.unwrap();
+        let tilted = |x: usize| 26 + x / 25;
+        let f = peaked(|x| {
+            Some(if (60..140).contains(&x) {
+                (15, 110)
+            } else {
+                (tilted(x), 110)
+            })
+        });
+        let v = raw_verdict(&f, &mut st);
+        // The floor on both sides is one rolled line: only the box is a
+        // gap, and the sides are equally free.
+        assert_eq!(spans(&v), [(60, 140, GapKind::Obstacle)], "{v:?}");
+        assert_eq!(v.decision, Decision::Stop, "{v:?}");
+        // Without the box the rolled floor is clear.
+        let mut st = calibrated_by(&cal, params, PriorBand::uniform(8.0)).0;
+        let v = raw_verdict(&peaked(|x| Some((tilted(x), 110))), &mut st);
+        assert_eq!(v.decision, Decision::Forward, "{v:?}");
     }
 
     #[test]
