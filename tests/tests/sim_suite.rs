@@ -11,10 +11,11 @@
 //! or not. What is asserted is the issue's targets, which this seed meets,
 //! and a floor under today's stop count (seed 1, 500 scenes: calibrated
 //! false forward 0.3 % (1/306), false turn 1.0 % (2/194; 3 before a candidate
-//! floor's own support had to lie on its side of the best line), direction 95.9 %
-//! (165/172; 164 before the floor columns beside a gap stopped counting as
+//! floor's own support had to lie on its side of the best line), direction 96.5 %
+//! (166/172; 165 before a line through the floor on both sides of a wide
+//! box could be the floor, 164 before the floor columns beside a gap stopped counting as
 //! a side's free floor, `decide::edge_spread`), and stop where neither side is
-//! clearly freer 88.8 % (119/134; 121 before the stripe was widened to
+//! clearly freer 92.5 % (124/134; 119 before that line, 121 before the stripe was widened to
 //! every row the floor band allows, 119 before a box face's steps within
 //! the floor tolerance made it an obstacle, 118 just after): the issue sets no target for it, but
 //! without it direction could be bought by turning whenever blocked), so
@@ -50,12 +51,14 @@ const SEED: u64 = 1;
 const SCENES: u64 = 500;
 
 /// Regression floors for the calibrated product (see the module docs):
-/// the issue's three targets, which this seed meets (0.3 %, 1.0 %, 95.9 %:
-/// two more direction misses fail), and a floor for stopping.
+/// the issue's three targets, which this seed meets (0.3 %, 1.0 %, 96.5 %:
+/// three more direction misses fail), and a floor for stopping (90 %,
+/// raised from 85 % when the CI seed reached 124 of 134: four more stop
+/// misses fail).
 const MAX_FALSE_FORWARD: f64 = 0.01;
 const MAX_FALSE_TURN: f64 = 0.03;
 const MIN_DIRECTION: f64 = 0.95;
-const MIN_STOP: f64 = 0.85;
+const MIN_STOP: f64 = 0.90;
 
 fn line(name: &str, t: &Tally) -> String {
     format!(
