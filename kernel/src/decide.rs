@@ -2806,9 +2806,9 @@ mod tests {
         // best-supported line), and a short red mark on the floor's right
         // end happens to lie at the calibrated row. Both are farther than
         // the box and closer to the calibration; the mark is closer still,
-        // but 10 columns against the floor's 70.
-        // A tolerance of a row, so that no line crossing from the box's
-        // face to the floor explains more than the box.
+        // but 10 columns against the floor's 70. The floor tolerance is
+        // a row, so that no line crossing from the box's face to the floor
+        // explains more than the box (at 2 rows one does, in 200 columns).
         let params = SteeringParams {
             floor_tolerance: Some(1.0),
             ..SteeringParams::default()
