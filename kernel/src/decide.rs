@@ -1218,29 +1218,14 @@ fn ends_follow(width: u16, tol: f32, rel: &dyn Fn(u16) -> Option<f32>, line: &Fl
         }
         prev = Some(x);
     }
-    // Least-squares slope of the points in `xs` (x taken from the range's
-    // start, for precision), when there are enough to judge.
+    // The least-squares slope of a side, when there are enough points to
+    // judge it.
     let slope = |xs: core::ops::Range<u16>| -> Option<f32> {
-        let x0 = xs.start as f32;
-        let (mut k, mut sx, mut sy, mut sxx, mut sxy) = (0u32, 0f32, 0f32, 0f32, 0f32);
-        let (mut lo, mut hi) = (u16::MAX, 0u16);
-        for x in xs {
-            if let Some(r) = on(x) {
-                let u = x as f32 - x0;
-                k += 1;
-                sx += u;
-                sy += r;
-                sxx += u * u;
-                sxy += u * r;
-                (lo, hi) = (lo.min(x), hi.max(x));
-            }
-        }
-        if k < 8 || hi - lo < 16 {
+        let sums = LineSums::of(xs, rel, line, tol);
+        if sums.n < 8.0 || sums.hi - sums.lo < 16 {
             return None;
         }
-        let k = k as f32;
-        let d = k * sxx - sx * sx;
-        (d > 0.0).then(|| (k * sxy - sx * sy) / d)
+        sums.fit().map(|(_, b)| b as f32)
     };
     let b = line.b;
     let follows =
@@ -1516,32 +1501,74 @@ fn refine_straight(
     tol: f32,
     rows: &dyn Fn(u16) -> Option<f32>,
 ) -> FloorLine {
-    let (mut n, mut sx, mut sy, mut sxx, mut sxy) = (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64);
-    for x in 0..width {
-        let Some(r) = rows(x) else { continue };
-        if libm::fabsf(r - line.row(x as f32)) > tol {
-            continue;
-        }
-        let (xf, d) = (x as f64, r as f64);
-        n += 1.0;
-        sx += xf;
-        sy += d;
-        sxx += xf * xf;
-        sxy += xf * d;
-    }
+    let sums = LineSums::of(0..width, rows, &line, tol);
+    let LineSums { n, sx, sy, sxx, .. } = sums;
     if n < 2.0 {
         return line;
     }
-    let det = n * sxx - sx * sx;
     let spread = libm::sqrt((sxx / n - (sx / n) * (sx / n)).max(0.0));
-    if det.abs() < 1e-9 || spread < width as f64 / 8.0 {
+    match sums.fit() {
+        Some((a, b)) if spread >= width as f64 / 8.0 => FloorLine::straight(a as f32, b as f32),
         // One short stretch: an offset only (its slope would be noise).
-        return FloorLine::straight((sy / n) as f32, 0.0);
+        _ => FloorLine::straight((sy / n) as f32, 0.0),
     }
-    FloorLine::straight(
-        ((sy * sxx - sx * sxy) / det) as f32,
-        ((n * sxy - sx * sy) / det) as f32,
-    )
+}
+
+/// Least-squares sums of the points `rows(x)`, `x` in a range, within
+/// `tol` of a line, and the first and last such `x`.
+struct LineSums {
+    n: f64,
+    sx: f64,
+    sy: f64,
+    sxx: f64,
+    sxy: f64,
+    lo: u16,
+    hi: u16,
+}
+
+impl LineSums {
+    fn of(
+        xs: core::ops::Range<u16>,
+        rows: &dyn Fn(u16) -> Option<f32>,
+        line: &FloorLine,
+        tol: f32,
+    ) -> LineSums {
+        let mut s = LineSums {
+            n: 0.0,
+            sx: 0.0,
+            sy: 0.0,
+            sxx: 0.0,
+            sxy: 0.0,
+            lo: u16::MAX,
+            hi: 0,
+        };
+        for x in xs {
+            let Some(r) = rows(x) else { continue };
+            if libm::fabsf(r - line.row(x as f32)) > tol {
+                continue;
+            }
+            let (xf, d) = (x as f64, r as f64);
+            s.n += 1.0;
+            s.sx += xf;
+            s.sy += d;
+            s.sxx += xf * xf;
+            s.sxy += xf * d;
+            (s.lo, s.hi) = (s.lo.min(x), s.hi.max(x));
+        }
+        s
+    }
+
+    /// The least-squares line `a + b·x`; `None` when the points do not
+    /// determine one.
+    fn fit(&self) -> Option<(f64, f64)> {
+        let det = self.n * self.sxx - self.sx * self.sx;
+        (det.abs() >= 1e-9).then(|| {
+            (
+                (self.sy * self.sxx - self.sx * self.sxy) / det,
+                (self.n * self.sxy - self.sx * self.sy) / det,
+            )
+        })
+    }
 }
 
 /// The least-squares quadratic through `rows` (no bound on its bow).
