@@ -3,21 +3,61 @@
 //! The stripe should hold every row the line can take: the floor line and
 //! the nearer rows it jumps to on obstacles. [`BandFinder`] looks at whole
 //! frames (a one-off cost at start-up, not the per-frame path): for every
-//! second column it finds the row of the strongest score, and keeps it only
-//! when it is a *thin* bright peak — brighter by a margin than the pixels a
-//! few rows above and below, and when the neighbouring sampled column peaks
-//! within three rows of it. A red box in ambient light is red over many rows
-//! and fails the first test; a noise spike fails the second. The rows of the kept peaks
-//! from all frames seen form a histogram; the band is its 2nd..98th
-//! percentile, widened by a margin for obstacles and holes.
+//! second column ([`column_step`]) it finds the row of the strongest score,
+//! and keeps it only when it is a *thin* bright peak — brighter by a margin
+//! than the pixels a few rows above and below ([`thin_rows`]), and when the
+//! neighbouring sampled column peaks within three rows of it. A red box in
+//! ambient light is red over many rows and fails the first test; a noise
+//! spike fails the second. The rows of the kept peaks from all frames seen
+//! form a histogram; the band is its 2nd..98th percentile, widened by a
+//! margin for obstacles and holes.
+//!
+//! Both tests measure angles, not pixels, in frames larger than 640×480:
+//! the real drive's 85 frames scaled up to 1280×960 and 1640×1232 give
+//! bands of rows 358–620 and 461–795 against 179–310 at their own size
+//! (2 and 2.57 times), and one frame at 2592×1944 and 3280×2464 rows
+//! 869–1249 and 1101–1581 against 214–309. With the tests in pixels, the
+//! first two reached up to rows 179 and 186, and the last two found no
+//! line and fell back to the whole height.
 
 use crate::config::Span;
 use crate::pixel::{self, Channel, PixelError, PixelFormat};
 
-/// Rows above and below a peak that must be clearly darker.
+/// Rows above and below a peak that must be clearly darker, in a frame up
+/// to 480 rows tall ([`thin_rows`]).
 const THIN: usize = 6;
 /// How much darker (score units) they must be.
 const MARGIN: u8 = 24;
+
+/// The rows above and below a peak that the thin-peak test scores in a
+/// frame `height` rows tall: 6 up to 559 rows, 1/80 of the height
+/// from 560 (the same angle as 6 of 480). The line is as thick in the image as the optics make it, and a
+/// sensor with more rows has more of them across it: a 2–4 px line at 480
+/// rows is 8–16 px at 1944 (a 5 MP camera at full size), where 6 rows from
+/// its peak were still on the line and the real drive's frames, scaled to
+/// that size, showed no line at all.
+pub const fn thin_rows(height: u16) -> usize {
+    let t = height as usize / 80;
+    if t > THIN {
+        t
+    } else {
+        THIN
+    }
+}
+
+/// The columns the finder samples in a frame `width` columns wide: every
+/// second one up to 959 columns, every 1/320 of the width from 960, so that the
+/// continuity test compares columns the same angle apart at any size (in
+/// frames scaled up from 640 columns, every second column saw the same
+/// speck of floor texture as its neighbour and took it for a line).
+pub const fn column_step(width: u16) -> usize {
+    let s = width as usize / 320;
+    if s > 2 {
+        s
+    } else {
+        2
+    }
+}
 
 /// Accumulates peak rows over frames of at most `W` columns and `H` rows.
 pub struct BandFinder<const W: usize, const H: usize> {
@@ -98,22 +138,24 @@ impl<const W: usize, const H: usize> BandFinder<W, H> {
         }
         self.peak[..w].fill(0);
         self.peak_row[..w].fill(0);
+        let step = column_step(self.width);
         for y in 0..h {
             let row = &frame[y * stride..];
             pixel::score_row(self.format, self.channel, row, &mut self.scores[..w])
                 .map_err(BandError::Pixel)?;
-            for x in (0..w).step_by(2) {
+            for x in (0..w).step_by(step) {
                 if self.scores[x] > self.peak[x] {
                     self.peak[x] = self.scores[x];
                     self.peak_row[x] = y as u16;
                 }
             }
         }
-        // Thin-peak test: score the pixels THIN rows above and below.
-        for x in (0..w).step_by(2) {
+        // Thin-peak test: score the pixels `thin` rows above and below.
+        let thin = thin_rows(self.height);
+        for x in (0..w).step_by(step) {
             let (p, r) = (self.peak[x], self.peak_row[x] as usize);
             let mut side = 0u8;
-            for yy in [r.checked_sub(THIN), Some(r + THIN).filter(|&v| v < h)]
+            for yy in [r.checked_sub(thin), Some(r + thin).filter(|&v| v < h)]
                 .into_iter()
                 .flatten()
             {
@@ -131,15 +173,16 @@ impl<const W: usize, const H: usize> BandFinder<W, H> {
             self.scores[x] = (p >= side.saturating_add(MARGIN) && p > MARGIN) as u8;
         }
         // Continuity: a line's neighbour column peaks within 3 rows; a noise
-        // spike's does not.
-        for x in (0..w).step_by(2) {
+        // spike's does not. (Not scaled with the height: at 1944 rows 3 kept
+        // the line and a quarter as wide a band as 12.)
+        for x in (0..w).step_by(step) {
             if self.scores[x] == 0 {
                 continue;
             }
             let r = self.peak_row[x];
             let near = |n: usize| self.scores[n] == 1 && self.peak_row[n].abs_diff(r) <= 3;
-            let left = x >= 2 && near(x - 2);
-            let right = x + 2 < w && near(x + 2);
+            let left = x >= step && near(x - step);
+            let right = x + step < w && near(x + step);
             if left || right {
                 self.rows[r as usize] += 1;
                 self.columns += 1;
@@ -157,7 +200,8 @@ impl<const W: usize, const H: usize> BandFinder<W, H> {
     /// The band: 2nd..98th percentile of the peak rows, widened by
     /// `margin` (fraction of the height) on both sides.
     pub fn band(&self, margin: f32) -> Result<Span, BandError> {
-        let sampled = (self.width as u32).div_ceil(2) * self.frames.max(1);
+        let step = column_step(self.width) as u32;
+        let sampled = (self.width as u32).div_ceil(step) * self.frames.max(1);
         if self.columns * 5 < sampled {
             return Err(BandError::NoLine);
         }
@@ -241,6 +285,79 @@ mod tests {
         // Found by the frame_bytes fuzz target: `hi + 1 + m` overflowed.
         assert_eq!(b.band(f32::INFINITY).unwrap(), Span::new(0, H as u16));
         assert_eq!(b.band(f32::MAX).unwrap(), Span::new(0, H as u16));
+    }
+
+    /// A 5 MP frame (1944 rows) sees the same line 14 rows thick: found,
+    /// where a fixed 6 rows from its peak were still on it. A red surface
+    /// 60 rows tall is still not a line.
+    #[test]
+    fn finds_a_thick_line_in_a_tall_frame() {
+        const W: usize = 64;
+        const H: usize = 1944;
+        assert_eq!(
+            (thin_rows(240), thin_rows(480), thin_rows(H as u16)),
+            (6, 6, 24)
+        );
+        let mut f = std::vec![10u8; W * H * 3];
+        let mut set = |x: usize, y: usize, rgb: [u8; 3]| {
+            f[(y * W + x) * 3..(y * W + x) * 3 + 3].copy_from_slice(&rgb);
+        };
+        for x in 0..W {
+            for dy in 0..14 {
+                // A broad profile: 6 rows from its peak it is within the
+                // margin of it.
+                let level = 220 - 3 * (dy as i32 - 7).unsigned_abs() as u8;
+                set(x, 1200 + x / 16 + dy, [level, 40, 40]);
+            }
+        }
+        for y in 300..360 {
+            for x in 0..W / 2 {
+                set(x, y, [250, 30, 30]);
+            }
+        }
+        let mut b: BandFinder<W, H> =
+            BandFinder::new(W as u16, H as u16, PixelFormat::Rgb24, Channel::Redness).unwrap();
+        b.add_frame(&f, W * 3).unwrap();
+        let band = b.band(0.0).unwrap();
+        assert!(band.start >= 1200 && band.end <= 1200 + 4 + 14, "{band:?}");
+    }
+
+    /// Specks of texture 3 columns wide, brighter than the line, in a
+    /// 1280-column frame: two columns apart the same speck peaks in both,
+    /// so sampling every second column took them for a line and the band
+    /// reached up to them; four apart (1/320 of the width) they are specks.
+    #[test]
+    fn specks_a_few_columns_wide_are_not_a_line_in_a_wide_frame() {
+        const W: usize = 1280;
+        const H: usize = 960;
+        assert_eq!(
+            (column_step(640), column_step(1280), column_step(1640)),
+            (2, 4, 5)
+        );
+        let mut f = std::vec![10u8; W * H * 3];
+        let mut set = |x: usize, y: usize, rgb: [u8; 3]| {
+            f[(y * W + x) * 3..(y * W + x) * 3 + 3].copy_from_slice(&rgb);
+        };
+        for x in 0..W {
+            for dy in 0..3 {
+                set(x, 700 + dy, [220, 40, 40]);
+            }
+        }
+        // A speck every 16 columns (a fifth of the sampled columns see
+        // one), at rows 100..300.
+        for k in 0..W / 16 {
+            let (x0, y0) = (16 * k, 100 + (k * 37) % 200);
+            for x in x0..x0 + 3 {
+                for y in y0..y0 + 3 {
+                    set(x, y, [250, 30, 30]);
+                }
+            }
+        }
+        let mut b: BandFinder<W, H> =
+            BandFinder::new(W as u16, H as u16, PixelFormat::Rgb24, Channel::Redness).unwrap();
+        b.add_frame(&f, W * 3).unwrap();
+        // Every column peaks on the line's first row (its rows are equal).
+        assert_eq!(b.band(0.0).unwrap(), Span::new(700, 701));
     }
 
     #[test]
