@@ -460,6 +460,24 @@ impl BandSearch {
     }
 }
 
+/// The rows the line takes in `f` (the band finder's band, no margin) when
+/// less than half of them lie inside the fixed stripe `args` gives: the
+/// stripe misses the line, and every verdict would be on the floor's
+/// texture. `None` when the stripe holds the line, or no line is seen.
+pub fn stripe_misses_line(args: &DetectArgs, f: &FrameRef) -> Option<(Span, Span)> {
+    let (w, h) = (u16::try_from(f.width).ok()?, u16::try_from(f.height).ok()?);
+    let stripe = args.config(f.width, f.height, f.format, None).ok()?.stripe;
+    let channel = options::parse_channel(&args.channel).ok()?;
+    let mut finder = Box::new(AppBandFinder::new(w, h, f.format, channel).ok()?);
+    finder.add_frame(f.data, f.stride).ok()?;
+    let line = finder.band(0.0).ok()?;
+    let inside = line
+        .end
+        .min(stripe.end)
+        .saturating_sub(line.start.max(stripe.start));
+    (2 * inside < line.len()).then_some((line, stripe))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -52,6 +52,8 @@ pub fn run(a: ReplayArgs) -> Result<ExitCode> {
         if let Some((size, band)) = auto_band(&a.detect, &files)? {
             pipe.set_band(size, band);
         }
+    } else {
+        stripe_hint(&a.detect, &files);
     }
     if let Some(dir) = &a.annotate {
         annotate::ensure_dir(dir)?;
@@ -107,6 +109,36 @@ fn process(
         annotate::save(dir, name, &img)?;
     }
     Ok(outcome.line)
+}
+
+/// Says on stderr when the fixed stripe misses the line in the first frame
+/// that loads (the default 70–90 % of the height, on a robot whose line
+/// sits higher): the verdicts are then about the floor's texture, stops
+/// and turns, and the fix is one flag.
+fn stripe_hint(args: &DetectArgs, files: &[PathBuf]) {
+    let Some((path, frame)) = files
+        .iter()
+        .find_map(|p| frames::load(p).ok().map(|f| (p, f)))
+    else {
+        return;
+    };
+    let f = FrameRef::of(&frame);
+    if let Some((line, stripe)) = crate::pipeline::stripe_misses_line(args, &f) {
+        let h = f.height as f32;
+        eprintln!(
+            "laserline: the laser line in {} lies in rows {}..{} ({:.2}:{:.2} of the height), \
+             outside the stripe --stripe {} (rows {}..{}); `--stripe auto` finds it, or \
+             `laserline calibrate stripe` on clear-floor frames prints the stripe to use",
+            path.display(),
+            line.start,
+            line.end,
+            line.start as f32 / h,
+            line.end as f32 / h,
+            args.stripe,
+            stripe.start,
+            stripe.end
+        );
+    }
 }
 
 /// Finds the laser's band from the first frames (of the first frame's

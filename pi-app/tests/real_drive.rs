@@ -175,3 +175,32 @@ fn real_drive_calibrated_on_half_the_clear_frames() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(err.matches("widened to").count(), 1, "{err}");
 }
+
+/// With the default stripe (70–90 % of the height) the drive's line lies
+/// above it, and the verdicts are about the floor's texture: `replay` says
+/// so once, naming the rows and the flag, and is silent when the stripe
+/// holds the line.
+#[test]
+fn a_stripe_that_misses_the_line_is_named() {
+    let dir = shared().join("data/real/floor-blocks");
+    let stderr = |args: &[&str]| {
+        let out = Command::new(env!("CARGO_BIN_EXE_laserline"))
+            .arg("replay")
+            .args(args)
+            .arg(dir.join("img0070.jpg"))
+            .arg(dir.join("img0071.jpg"))
+            .output()
+            .expect("run laserline");
+        assert!(out.status.success());
+        String::from_utf8_lossy(&out.stderr).into_owned()
+    };
+    let err = stderr(&[]);
+    assert_eq!(err.matches("lies in rows").count(), 1, "{err}");
+    assert!(err.contains("img0070.jpg"), "{err}");
+    assert!(err.contains("--stripe 0.70:0.90 (rows 336..432)"), "{err}");
+    assert!(err.contains("`--stripe auto`"), "{err}");
+    for ok in [&["--stripe", "0.45:0.65"][..], &["--stripe", "auto"]] {
+        let err = stderr(ok);
+        assert!(!err.contains("lies in rows"), "{ok:?}: {err}");
+    }
+}
