@@ -122,13 +122,13 @@ pub fn score_row(
                 match channel {
                     Channel::Luma => y,
                     Channel::Cr => clamp(2 * v),
-                    // BT.601 in 1/256 units: R−G = 0.344U' + 2.116V', R−B = 1.402V' − 1.772U'.
+                    // BT.601 in 1/32 units: R−G = 0.344U' + 2.116V', R−B = 1.402V' − 1.772U'.
                     Channel::Redness => {
-                        let red = clamp(y as i32 + ((359 * v) >> 8)) as i32;
-                        clamp((88 * u + 542 * v).min(359 * v - 454 * u) >> 8)
+                        let red = clamp(y as i32 + ((45 * v) >> 5)) as i32;
+                        clamp((11 * u + 68 * v).min(45 * v - 57 * u) >> 5)
                             .max(clamp(2 * (red - 192)))
                     }
-                    Channel::Red => clamp(y as i32 + ((359 * v) >> 8)),
+                    Channel::Red => clamp(y as i32 + ((45 * v) >> 5)),
                     _ => return None,
                 }
             }

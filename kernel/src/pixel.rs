@@ -20,9 +20,13 @@
 //! ([`crate::ridge`]), which keeps only what is thin.
 //!
 //! For YUYV/UYVY, [`Channel::Redness`] is computed from the chroma bytes
-//! alone (and the knee from the red it implies, below): with BT.601, R − G = 0.344·U' + 2.116·V' and R − B = 1.402·V' −
-//! 1.772·U' (U' = U − 128, V' = V − 128); Y cancels, so no RGB conversion is
-//! needed. [`Channel::Red`] for YUV is Y + 1.402·V'.
+//! alone (and the knee from the red it implies, below): with BT.601,
+//! R − G = 0.344·U' + 2.116·V' and R − B = 1.402·V' − 1.772·U'
+//! (U' = U − 128, V' = V − 128); Y cancels, so no RGB conversion is needed.
+//! [`Channel::Red`] for YUV is Y + 1.402·V'. The weights are in 1/32 units
+//! (11 and 68; 45 and −57; 45), each within 0.5 % of BT.601's: small enough
+//! to be signed bytes, so that on x86-64 one `pmaddubsw` forms a weighted
+//! sum of two bytes, and every sum fits 16 bits on every target.
 
 /// How the bytes of one row are laid out.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -151,46 +155,38 @@ fn clamp_u8(v: i32) -> u8 {
     v.clamp(0, 255) as u8
 }
 
-/// Redness of a YUV pixel from its chroma alone (fixed point, 1/256 units).
+/// Weights of U' and V' in R − G and R − B, and of V' in R − Y, in 1/32
+/// units (BT.601: 0.344, 2.116; −1.772, 1.402; 1.402).
+pub(crate) const RG_U: i8 = 11;
+pub(crate) const RG_V: i8 = 68;
+pub(crate) const RB_U: i8 = -57;
+pub(crate) const RB_V: i8 = 45;
+pub(crate) const RED_V: i8 = 45;
+
+/// Redness of a YUV pixel from its chroma alone: `min(R − G, R − B)` in
+/// 1/32 units, floored, clamped to a byte. Every sum fits `i16` (at most
+/// 79 · 128), so the vectorised paths take 8 lanes per 128-bit register,
+/// and `>> 5` is a floor, which commutes with `min`.
 #[inline(always)]
 fn yuv_redness(u: u8, v: u8) -> u8 {
-    let u = u as i32 - 128;
-    let v = v as i32 - 128;
-    let r_g = 88 * u + 542 * v; // 0.344, 2.116
-    let r_b = 359 * v - 454 * u; // 1.402, 1.772
-    clamp_u8(r_g.min(r_b) >> 8)
-}
-
-/// [`yuv_redness`] in 16-bit arithmetic for the vectorised path (8 lanes
-/// per 128-bit register instead of 4). With 542 = 512 + 30, 359 = 256 + 103 and
-/// −454 = −512 + 58, each `>> 8` splits into an exact integer part plus the
-/// `>> 8` of a sum that fits `i16`; `>> 8` is a floor, so it commutes with
-/// `min`. Equal to [`yuv_redness`] for every (U, V) (exhaustive test).
-#[inline(always)]
-fn yuv_redness16(u: u8, v: u8) -> u8 {
     let u = u as i16 - 128;
     let v = v as i16 - 128;
-    let r_g = 2 * v + ((88 * u + 30 * v) >> 8);
-    let r_b = v - 2 * u + ((58 * u + 103 * v) >> 8);
-    r_g.min(r_b).clamp(0, 255) as u8
+    let r_g = RG_U as i16 * u + RG_V as i16 * v;
+    let r_b = RB_U as i16 * u + RB_V as i16 * v;
+    (r_g.min(r_b) >> 5).clamp(0, 255) as u8
 }
 
-/// [`yuv_red`] in 16-bit arithmetic (359 = 256 + 103, as above).
+/// R of a YUV pixel, `Y + 1.402·V'` (1/32 units for V', floored), clamped.
 #[inline(always)]
-fn yuv_red16(y: u8, v: u8) -> u8 {
+fn yuv_red(y: u8, v: u8) -> u8 {
     let v = v as i16 - 128;
-    (y as i16 + v + ((103 * v) >> 8)).clamp(0, 255) as u8
+    (y as i16 + ((RED_V as i16 * v) >> 5)).clamp(0, 255) as u8
 }
 
 /// [`yuv_cr`] in 16-bit arithmetic.
 #[inline(always)]
 fn yuv_cr16(v: u8) -> u8 {
     (2 * (v as i16 - 128)).clamp(0, 255) as u8
-}
-
-#[inline(always)]
-fn yuv_red(y: u8, v: u8) -> u8 {
-    clamp_u8(y as i32 + ((359 * (v as i32 - 128)) >> 8))
 }
 
 #[inline(always)]
@@ -348,6 +344,13 @@ fn score_yuv<const Y0: usize, const U: usize, const Y1: usize, const V: usize>(
     #[cfg(target_arch = "x86_64")]
     if matches!(channel, Channel::Luma | Channel::Redness) {
         let redness_ch = channel == Channel::Redness;
+        #[cfg(target_feature = "ssse3")]
+        let done = if U == 0 {
+            x86::yuv422_ssse3::<true>(src, out, redness_ch)
+        } else {
+            x86::yuv422_ssse3::<false>(src, out, redness_ch)
+        };
+        #[cfg(not(target_feature = "ssse3"))]
         let done = if U == 0 {
             x86::yuv422::<true>(src, out, redness_ch)
         } else {
@@ -360,15 +363,15 @@ fn score_yuv<const Y0: usize, const U: usize, const Y1: usize, const V: usize>(
         Channel::Luma => go::<Y0, U, Y1, V>(src, out, |y0, _, y1, _| (y0, y1)),
         Channel::Cr => go::<Y0, U, Y1, V>(src, out, |_, _, _, v| (yuv_cr16(v), yuv_cr16(v))),
         Channel::Redness => go::<Y0, U, Y1, V>(src, out, |y0, u, y1, v| {
-            let r = yuv_redness16(u, v);
+            let r = yuv_redness(u, v);
             (
-                r.max(clipped(yuv_red16(y0, v))),
-                r.max(clipped(yuv_red16(y1, v))),
+                r.max(clipped(yuv_red(y0, v))),
+                r.max(clipped(yuv_red(y1, v))),
             )
         }),
-        Channel::Red => go::<Y0, U, Y1, V>(src, out, |y0, _, y1, v| {
-            (yuv_red16(y0, v), yuv_red16(y1, v))
-        }),
+        Channel::Red => {
+            go::<Y0, U, Y1, V>(src, out, |y0, _, y1, v| (yuv_red(y0, v), yuv_red(y1, v)))
+        }
     };
     score_yuv_scalar(&src[done * 2..], &mut out[done..], channel, format);
 }
@@ -567,8 +570,8 @@ mod tests {
     /// Every (U, V) pair through the block path (SSE2 on x86-64, the
     /// portable blocks elsewhere) against the pair-at-a-time reference, in
     /// both byte orders: the chroma arithmetic has no untested corner.
-    /// The 16-bit forms of the portable path are checked directly too, as
-    /// on x86-64 the SSE2 path takes luma and redness.
+    /// The 16-bit form of Cr in the portable path is checked directly too,
+    /// as on x86-64 the SSE2 path takes luma and redness.
     #[test]
     fn yuv_block_path_matches_reference_for_every_chroma_pair() {
         for format in [PixelFormat::Yuyv, PixelFormat::Uyvy] {
@@ -593,10 +596,6 @@ mod tests {
             }
         }
         for u in 0..=255u8 {
-            for v in 0..=255u8 {
-                assert_eq!(yuv_redness16(u, v), yuv_redness(u, v), "u={u} v={v}");
-                assert_eq!(yuv_red16(u, v), yuv_red(u, v), "y={u} v={v}");
-            }
             assert_eq!(yuv_cr16(u), yuv_cr(u), "v={u}");
         }
     }

@@ -12,7 +12,7 @@
 //! crate forbids, even though SSE2 is part of the target. The results equal the scalar reference exactly
 //! (property tests in the parent module, and an exhaustive chroma test).
 
-use super::CLIP_KNEE;
+use super::{CLIP_KNEE, RB_U, RB_V, RED_V, RG_U, RG_V};
 use safe_arch::{
     add_i16_m128i as add16, add_i8_m128i as add8, min_i16_m128i as min16,
     mul_i16_keep_low_m128i as mullo16, set_splat_i8_m128i as splat8, shl_imm_u32_m128i,
@@ -39,10 +39,10 @@ fn shl32(x: m128i) -> m128i {
     shl_imm_u32_m128i::<16>(x)
 }
 
-/// Arithmetic `>> 8` of 16-bit lanes.
+/// Arithmetic `>> 5` of 16-bit lanes: from 1/32 units.
 #[inline(always)]
-fn sra16(x: m128i) -> m128i {
-    shr_imm_i16_m128i::<8>(x)
+fn sra5(x: m128i) -> m128i {
+    shr_imm_i16_m128i::<5>(x)
 }
 
 /// The first 16 bytes of `b` (at least 16 long) as one unaligned load;
@@ -184,8 +184,9 @@ pub(super) fn rgb3<const RI: usize, const GI: usize, const BI: usize>(
 }
 
 /// Packed 4:2:2, 16 pixels (8 pairs, 32 bytes) at a time: luma, or redness
-/// from the chroma (`min(88·U' + 542·V', 359·V' − 454·U') >> 8`, clamped,
-/// as the scalar `yuv_redness`). `UYVY` is the byte order `U Y0 V Y1`
+/// from the chroma (`min(11·U' + 68·V', 45·V' − 57·U') >> 5`, clamped, as
+/// the scalar `yuv_redness`), in SSE2 (the path of a build without SSSE3;
+/// [`yuv422_ssse3`] otherwise). `UYVY` is the byte order `U Y0 V Y1`
 /// instead of `Y0 U Y1 V`. Returns the pixels done.
 pub(super) fn yuv422<const UYVY: bool>(src: &[u8], out: &mut [u8], redness: bool) -> usize {
     let mut done = 0;
@@ -204,27 +205,27 @@ pub(super) fn yuv422<const UYVY: bool>(src: &[u8], out: &mut [u8], redness: bool
         };
         let v = if redness {
             let k = splat16(128);
-            // [88, 542] and [-454, 359] per (U', V') lane pair.
-            let kg = splat32((542 << 16) | 88);
-            let kb = splat32((359 << 16) | (-454i32 & 0xffff));
-            // `min(a, b) >> 8 = min(a >> 8, b >> 8)`, and `|a >> 8| < 400`
-            // fits i16: shift both, pack to i16 and take one `pminsw`
-            // (SSE2 has no 32-bit minimum).
+            // [11, 68] and [-57, 45] per (U', V') lane pair.
+            let w = |u: i8, v: i8| splat32(((v as i32) << 16) | (u as i32 & 0xffff));
+            let (kg, kb) = (w(RG_U, RG_V), w(RB_U, RB_V));
+            // `min(a, b) >> 5 = min(a >> 5, b >> 5)`, and the shifted sums
+            // fit i16: shift both, pack to i16 and take one `pminsw` (SSE2
+            // has no 32-bit minimum).
             let (c0, c1) = (sub16(chroma[0], k), sub16(chroma[1], k));
-            let rg = pack_i16(sra32::<8>(madd16(c0, kg)), sra32::<8>(madd16(c1, kg)));
-            let rb = pack_i16(sra32::<8>(madd16(c0, kb)), sra32::<8>(madd16(c1, kb)));
+            let rg = pack_i16(sra32::<5>(madd16(c0, kg)), sra32::<5>(madd16(c1, kg)));
+            let rb = pack_i16(sra32::<5>(madd16(c0, kb)), sra32::<5>(madd16(c1, kb)));
             // One score per pair, clamped to 0..=255 by the unsigned pack
             // (as `clamp_u8`), then one per pixel.
             let pairs = pack_u8(min16(rg, rb), min16(rg, rb));
             let per_px = lo8(pairs, pairs);
-            // The knee: 2 · (R − 192) with R = clamp(Y + V' + (103·V' >> 8))
+            // The knee: 2 · (R − 192) with R = clamp(Y + (45·V' >> 5))
             // (`yuv_red`), V' per pixel from its pair. `clamp(x, 0, 255) −
             // 192` floored at 0 is `clamp(x − 192, 0, 63)`: the unsigned
             // pack floors, a byte minimum caps.
             let knee = |lum: m128i, uv: m128i| {
                 let vv = srl32(uv);
                 let v_px = sub16(or(vv, shl32(vv)), k);
-                let r = add16(add16(lum, v_px), sra16(mullo16(v_px, splat16(103))));
+                let r = add16(lum, sra5(mullo16(v_px, splat16(RED_V as i16))));
                 sub16(r, splat16(CLIP_KNEE as i16))
             };
             let d = min_u8(
@@ -236,6 +237,85 @@ pub(super) fn yuv422<const UYVY: bool>(src: &[u8], out: &mut [u8], redness: bool
             pack_u8(lum[0], lum[1])
         };
         store(v, o);
+        done += 16;
+    }
+    done
+}
+
+/// As [`yuv422`] with SSSE3: the chroma pairs and each pixel's (Y, V)
+/// gathered by byte shuffles, and each weighted sum one `pmaddubsw` of the
+/// unsigned bytes by signed 8-bit weights in 1/32 units (the reference's
+/// `yuv_redness` and `yuv_red`): 16 pixels in about 27 instructions.
+#[cfg(target_feature = "ssse3")]
+pub(super) fn yuv422_ssse3<const UYVY: bool>(src: &[u8], out: &mut [u8], redness: bool) -> usize {
+    use safe_arch::mul_u8i8_add_horizontal_saturating_m128i as maddubs;
+    use safe_arch::shuffle_av_i8z_all_m128i as shuf;
+    if !redness {
+        return yuv422::<UYVY>(src, out, redness);
+    }
+    // Byte offsets in a pair: [Y0, U, Y1, V].
+    const fn offsets(uyvy: bool) -> [u8; 4] {
+        if uyvy {
+            [1, 0, 3, 2]
+        } else {
+            [0, 1, 2, 3]
+        }
+    }
+    // `[U0, V0, … U3, V3]` of the four pairs in 16 bytes, into bytes
+    // `at..at + 8`, the rest zero.
+    const fn uv(uyvy: bool, at: usize) -> [u8; 16] {
+        let o = offsets(uyvy);
+        let mut m = [0x80u8; 16];
+        let mut k = 0;
+        while k < 4 {
+            m[at + 2 * k] = (4 * k) as u8 + o[1];
+            m[at + 2 * k + 1] = (4 * k) as u8 + o[3];
+            k += 1;
+        }
+        m
+    }
+    // `[Y0, V0, Y1, V0, Y2, V1, …]`: each of the 8 pixels with its pair's V.
+    const fn yv(uyvy: bool) -> [u8; 16] {
+        let o = offsets(uyvy);
+        let mut m = [0u8; 16];
+        let mut k = 0;
+        while k < 4 {
+            m[4 * k] = (4 * k) as u8 + o[0];
+            m[4 * k + 1] = (4 * k) as u8 + o[3];
+            m[4 * k + 2] = (4 * k) as u8 + o[2];
+            m[4 * k + 3] = (4 * k) as u8 + o[3];
+            k += 1;
+        }
+        m
+    }
+    let (uv_lo, uv_hi) = (m128i::from(uv(UYVY, 0)), m128i::from(uv(UYVY, 8)));
+    let yv_m = m128i::from(yv(UYVY));
+    // Weights per (U, V) byte pair and per (Y, V), and what 128 in each
+    // chroma byte adds (subtracted back: the sums are then of U' and V').
+    let w_rg = splat16(((RG_V as i16) << 8) | RG_U as u8 as i16);
+    let w_rb = splat16(((RB_V as i16) << 8) | RB_U as u8 as i16);
+    let w_r = splat16(((RED_V as i16) << 8) | 32);
+    let off_rg = splat16(128 * (RG_U as i16 + RG_V as i16));
+    let off_rb = splat16(128 * (RB_U as i16 + RB_V as i16));
+    let off_r = splat16(128 * RED_V as i16 + 32 * CLIP_KNEE as i16);
+    let mut done = 0;
+    for (o, s) in out.chunks_exact_mut(16).zip(src.chunks_exact(32)) {
+        let Ok(o) = <&mut [u8; 16]>::try_from(o) else {
+            continue;
+        };
+        let (a, b) = (load(&s[..16]), load(&s[16..32]));
+        let pairs = or(shuf(a, uv_lo), shuf(b, uv_hi));
+        let rg = sra5(sub16(maddubs(pairs, w_rg), off_rg));
+        let rb = sra5(sub16(maddubs(pairs, w_rb), off_rb));
+        let m = min16(rg, rb);
+        let per_pair = pack_u8(m, m);
+        let per_px = lo8(per_pair, per_pair);
+        // R − 192 per pixel, clamped to 0..=63 by the unsigned pack and a
+        // byte minimum, doubled: the knee.
+        let ra = sra5(sub16(maddubs(shuf(a, yv_m), w_r), off_r));
+        let rb2 = sra5(sub16(maddubs(shuf(b, yv_m), w_r), off_r));
+        let d = min_u8(pack_u8(ra, rb2), splat8((255 - CLIP_KNEE) as i8));
+        store(max_u8(per_px, add8(d, d)), o);
         done += 16;
     }
     done
