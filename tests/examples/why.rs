@@ -3,7 +3,8 @@
 //! laser row (debugging aid): `cargo run --release -p laserline-tests
 //! --example why -- SEED INDEX`. `TRUTH=1` adds the truth across the
 //! corridor, `PRIOR=1` the rig, band and prior, `COLS=A:B:STEP` the line
-//! profile of every STEP-th column in `A..B` beside the truth.
+//! profile of every STEP-th column in `A..B` beside the truth, `SIZE=WxH`
+//! the scene at another size than 640x480.
 use laserline_tests::pipeline::{product_decision, Product, SimDetector};
 use laserline_tests::sim::{random_scene, shoot};
 
@@ -16,7 +17,15 @@ fn main() {
         a.first().copied().unwrap_or(1),
         a.get(1).copied().unwrap_or(0),
     );
-    let scene = random_scene(seed, i, 640, 480);
+    // `SIZE=WxH`: the scene rendered at another size (default 640x480).
+    let (ww, hh): (u32, u32) = std::env::var("SIZE")
+        .ok()
+        .and_then(|s| {
+            let (a, b) = s.split_once('x')?;
+            Some((a.parse().ok()?, b.parse().ok()?))
+        })
+        .unwrap_or((640, 480));
+    let scene = random_scene(seed, i, ww, hh);
     let shot = shoot(&scene);
     let f = &shot.frame;
     let mut p = Product::calibrated_for_scene(&scene).expect("calibration");
@@ -45,13 +54,13 @@ fn main() {
         }
     }
     if std::env::var("PRIOR").is_ok() {
-        let mid = p.prior_row(320).unwrap_or(f32::NAN);
+        let mid = p.prior_row(ww as u16 / 2).unwrap_or(f32::NAN);
         println!(
             "rig {:?}; band {:?}",
             scene.rig,
             laserline_tests::pipeline::tilt_band(&scene, mid)
         );
-        for x in (0..640u16).step_by(16) {
+        for x in (0..ww as u16).step_by(ww as usize / 40) {
             let ct = &t.columns[x as usize];
             print!(
                 "{x}:{:?}/{:?} ",
