@@ -460,22 +460,58 @@ impl BandSearch {
     }
 }
 
-/// The rows the line takes in `f` (the band finder's band, no margin) when
-/// less than half of them lie inside the fixed stripe `args` gives: the
-/// stripe misses the line, and every verdict would be on the floor's
-/// texture. `None` when the stripe holds the line, or no line is seen.
-pub fn stripe_misses_line(args: &DetectArgs, f: &FrameRef) -> Option<(Span, Span)> {
-    let (w, h) = (u16::try_from(f.width).ok()?, u16::try_from(f.height).ok()?);
-    let stripe = args.config(f.width, f.height, f.format, None).ok()?.stripe;
-    let channel = options::parse_channel(&args.channel).ok()?;
-    let mut finder = Box::new(AppBandFinder::new(w, h, f.format, channel).ok()?);
-    finder.add_frame(f.data, f.stride).ok()?;
-    let line = finder.band(0.0).ok()?;
+/// Where the line is against a fixed stripe, from one frame.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StripeCheck {
+    /// The band finder saw no line in the frame (laser off, too faint).
+    NoLine,
+    /// At least half of the line's rows are inside the stripe.
+    Holds,
+    /// Less than half are: the stripe misses the line, and every verdict
+    /// would be on the floor's texture. The line's rows (the band finder's
+    /// band, no margin) and the stripe's.
+    Misses { line: Span, stripe: Span },
+}
+
+/// Checks the fixed stripe `args` gives against the line in `f`.
+pub fn check_stripe(args: &DetectArgs, f: &FrameRef) -> StripeCheck {
+    let band = || -> Option<(Span, Span)> {
+        let (w, h) = (u16::try_from(f.width).ok()?, u16::try_from(f.height).ok()?);
+        let stripe = args.config(f.width, f.height, f.format, None).ok()?.stripe;
+        let channel = options::parse_channel(&args.channel).ok()?;
+        let mut finder = Box::new(AppBandFinder::new(w, h, f.format, channel).ok()?);
+        finder.add_frame(f.data, f.stride).ok()?;
+        Some((finder.band(0.0).ok()?, stripe))
+    };
+    let Some((line, stripe)) = band() else {
+        return StripeCheck::NoLine;
+    };
     let inside = line
         .end
         .min(stripe.end)
         .saturating_sub(line.start.max(stripe.start));
-    (2 * inside < line.len()).then_some((line, stripe))
+    if 2 * inside < line.len() {
+        StripeCheck::Misses { line, stripe }
+    } else {
+        StripeCheck::Holds
+    }
+}
+
+/// What stderr says when the stripe misses the line in frame `name`.
+pub fn stripe_hint(args: &DetectArgs, name: &str, height: u32, line: Span, stripe: Span) -> String {
+    let h = height as f32;
+    format!(
+        "laserline: the laser line in {name} lies in rows {}..{} ({:.2}:{:.2} of the height), \
+         outside the stripe --stripe {} (rows {}..{}); `--stripe auto` finds it, or \
+         `laserline calibrate stripe` on clear-floor frames prints the stripe to use",
+        line.start,
+        line.end,
+        line.start as f32 / h,
+        line.end as f32 / h,
+        args.stripe,
+        stripe.start,
+        stripe.end
+    )
 }
 
 #[cfg(test)]

@@ -3,7 +3,9 @@
 use crate::annotate;
 use crate::frames;
 use crate::options::DetectArgs;
-use crate::pipeline::{BandSearch, FrameRef, Pipeline, BAND_FRAMES};
+use crate::pipeline::{
+    self, check_stripe, BandSearch, FrameRef, Pipeline, StripeCheck, BAND_FRAMES,
+};
 use anyhow::Result;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -123,20 +125,11 @@ fn stripe_hint(args: &DetectArgs, files: &[PathBuf]) {
         return;
     };
     let f = FrameRef::of(&frame);
-    if let Some((line, stripe)) = crate::pipeline::stripe_misses_line(args, &f) {
-        let h = f.height as f32;
+    if let StripeCheck::Misses { line, stripe } = check_stripe(args, &f) {
+        let name = path.display().to_string();
         eprintln!(
-            "laserline: the laser line in {} lies in rows {}..{} ({:.2}:{:.2} of the height), \
-             outside the stripe --stripe {} (rows {}..{}); `--stripe auto` finds it, or \
-             `laserline calibrate stripe` on clear-floor frames prints the stripe to use",
-            path.display(),
-            line.start,
-            line.end,
-            line.start as f32 / h,
-            line.end as f32 / h,
-            args.stripe,
-            stripe.start,
-            stripe.end
+            "{}",
+            pipeline::stripe_hint(args, &name, f.height, line, stripe)
         );
     }
 }

@@ -19,7 +19,7 @@ use crate::capture::{
 };
 use crate::gpio::{self, PinArgs};
 use crate::options::DetectArgs;
-use crate::pipeline::{BandSearch, FrameRef, Pipeline};
+use crate::pipeline::{self, check_stripe, BandSearch, FrameRef, Pipeline, StripeCheck};
 use crate::report::{EventLine, FrameLine};
 use anyhow::{anyhow, bail, Result};
 use clap::Args;
@@ -34,6 +34,10 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
+
+/// Frames at the start of `run` with a fixed stripe in which the line is
+/// looked for once, to say when the stripe misses it.
+const HINT_FRAMES: u8 = 8;
 
 #[derive(Args, Debug)]
 pub struct RunArgs {
@@ -186,6 +190,10 @@ struct State {
     decoded: Vec<u8>,
     /// `--stripe auto`: the band search, until it is done.
     band: Option<BandSearch>,
+    /// With a fixed stripe: frames left in which to look for the line once
+    /// and say on stderr when the stripe misses it (a laser-off frame of a
+    /// strobe, or a dark first frame, shows none).
+    hint_frames: u8,
 }
 
 /// Runs until `--frames`, the end of the input, a signal or a fault. Every
@@ -208,9 +216,12 @@ pub fn run_loop<S: Steer, L: LaserSwitch>(
         dark: Vec::new(),
         decoded: Vec::new(),
         band: None,
+        hint_frames: 0,
     };
     if pipe.args().stripe_is_auto() {
         st.band = Some(BandSearch::new(pipe.args())?);
+    } else {
+        st.hint_frames = HINT_FRAMES;
     }
     let end = run_inner(src, outputs, pipe, o, stop, out, &mut st);
     // Whatever happened: stop and laser off.
@@ -313,6 +324,20 @@ fn run_inner<S: Steer, L: LaserSwitch>(
                         continue;
                     }
                 };
+                if st.hint_frames > 0 {
+                    st.hint_frames -= 1;
+                    match check_stripe(pipe.args(), &f) {
+                        StripeCheck::NoLine => {}
+                        StripeCheck::Holds => st.hint_frames = 0,
+                        StripeCheck::Misses { line, stripe } => {
+                            st.hint_frames = 0;
+                            eprintln!(
+                                "{}",
+                                pipeline::stripe_hint(pipe.args(), &fname, f.height, line, stripe)
+                            );
+                        }
+                    }
+                }
                 if let Some(search) = st.band.as_mut() {
                     // `--stripe auto`: the first frames find the band; the
                     // robot waits (stop) until the stripe is known.

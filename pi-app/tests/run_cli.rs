@@ -378,3 +378,43 @@ fn a_config_file_for_run_with_an_unknown_key_is_named() {
     assert_eq!(seqs, 2, "{:?}", out.lines);
     assert_eq!(field(out.lines.last().unwrap(), "event"), "done");
 }
+
+/// The line at row 40 of 120, above the default stripe (70–90 % of the
+/// height): `run` says once on stderr where the line is and which flag
+/// finds it, and keeps going (stop, as on a frame with no line). With the
+/// line inside the stripe it says nothing.
+#[test]
+fn a_stripe_that_misses_the_line_is_named_once() {
+    let at = |row: u32| {
+        RgbImage::from_fn(W, H, |x, y| {
+            if y == row || y == row + 1 {
+                Rgb([240, 50, 60])
+            } else {
+                let t = ((x * 37 + y * 91) % 23) as u8;
+                Rgb([120 + t, 110 + t, 95 + t])
+            }
+        })
+        .into_raw()
+    };
+    let args = ["run", "--stdin", "--size", "160x120", "--format", "rgb3"];
+    let high: Vec<u8> = (0..3).flat_map(|_| at(40)).collect();
+    let out = laserline(&args, &high);
+    assert_eq!(out.code, 0, "{}", out.stderr);
+    assert_eq!(
+        out.stderr.matches("lies in rows").count(),
+        1,
+        "{}",
+        out.stderr
+    );
+    assert!(out.stderr.contains("rows 40..41"), "{}", out.stderr);
+    assert!(
+        out.stderr.contains("--stripe 0.70:0.90 (rows 84..108)"),
+        "{}",
+        out.stderr
+    );
+    assert!(out.lines.iter().all(|l| field(l, "decision") == "stop"));
+    let low: Vec<u8> = (0..3).flat_map(|_| at(90)).collect();
+    let out = laserline(&args, &low);
+    assert_eq!(out.code, 0, "{}", out.stderr);
+    assert!(!out.stderr.contains("lies in rows"), "{}", out.stderr);
+}
