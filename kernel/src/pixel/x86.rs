@@ -186,7 +186,7 @@ pub(super) fn rgb3<const RI: usize, const GI: usize, const BI: usize>(
 /// Packed 4:2:2, 16 pixels (8 pairs, 32 bytes) at a time: luma, or redness
 /// from the chroma (`min(11·U' + 68·V', 45·V' − 57·U') >> 5`, clamped, as
 /// the scalar `yuv_redness`), in SSE2 (the path of a build without SSSE3;
-/// [`yuv422_ssse3`] otherwise). `UYVY` is the byte order `U Y0 V Y1`
+/// `yuv422_ssse3` otherwise). `UYVY` is the byte order `U Y0 V Y1`
 /// instead of `Y0 U Y1 V`. Returns the pixels done.
 pub(super) fn yuv422<const UYVY: bool>(src: &[u8], out: &mut [u8], redness: bool) -> usize {
     let mut done = 0;

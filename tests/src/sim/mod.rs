@@ -3,7 +3,7 @@
 //!
 //! A scene ([`Scene`]) is a world (floor or pipe, boxes, holes, decals, a back
 //! wall — [`world`]), a rig (a Pi camera v2 and a red line laser on the robot —
-//! [`render::Rig`]), light and a sensor ([`render::Sensor`]). [`render`] ray
+//! [`render::Rig`]), light and a sensor ([`render::Sensor`]). [`render()`] ray
 //! casts it per pixel in linear light: ambient shading and the laser sheet's
 //! irradiance (a Gaussian across the sheet, integrated over each pixel's
 //! footprint, 1/distance, albedo, incidence, shadows), then optical blur,
