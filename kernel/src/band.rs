@@ -245,6 +245,11 @@ mod tests {
     use super::*;
     extern crate std;
 
+    /// Pixel (x, y) of an RGB24 frame `w` pixels wide.
+    fn put(f: &mut [u8], w: usize, x: usize, y: usize, rgb: [u8; 3]) {
+        f[(y * w + x) * 3..(y * w + x) * 3 + 3].copy_from_slice(&rgb);
+    }
+
     #[test]
     fn stripe_around_takes_the_percentiles_and_the_margin() {
         // 101 rows 200..=300: the 2nd and 98th percentiles are 202 and 298;
@@ -265,9 +270,7 @@ mod tests {
         const W: usize = 64;
         const H: usize = 48;
         let mut f = std::vec![10u8; W * H * 3];
-        let mut set = |x: usize, y: usize, rgb: [u8; 3]| {
-            f[(y * W + x) * 3..(y * W + x) * 3 + 3].copy_from_slice(&rgb);
-        };
+        let mut set = |x: usize, y: usize, rgb: [u8; 3]| put(&mut f, W, x, y, rgb);
         for x in 0..W {
             set(x, 30 + x / 32, [220, 40, 40]); // the laser, two rows of tilt
         }
@@ -299,9 +302,7 @@ mod tests {
             (6, 6, 24)
         );
         let mut f = std::vec![10u8; W * H * 3];
-        let mut set = |x: usize, y: usize, rgb: [u8; 3]| {
-            f[(y * W + x) * 3..(y * W + x) * 3 + 3].copy_from_slice(&rgb);
-        };
+        let mut set = |x: usize, y: usize, rgb: [u8; 3]| put(&mut f, W, x, y, rgb);
         for x in 0..W {
             for dy in 0..14 {
                 // A broad profile: 6 rows from its peak it is within the
@@ -335,9 +336,7 @@ mod tests {
             (2, 4, 5)
         );
         let mut f = std::vec![10u8; W * H * 3];
-        let mut set = |x: usize, y: usize, rgb: [u8; 3]| {
-            f[(y * W + x) * 3..(y * W + x) * 3 + 3].copy_from_slice(&rgb);
-        };
+        let mut set = |x: usize, y: usize, rgb: [u8; 3]| put(&mut f, W, x, y, rgb);
         for x in 0..W {
             for dy in 0..3 {
                 set(x, 700 + dy, [220, 40, 40]);
