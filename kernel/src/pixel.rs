@@ -24,7 +24,7 @@
 //! R − G = 0.344·U' + 2.116·V' and R − B = 1.402·V' − 1.772·U'
 //! (U' = U − 128, V' = V − 128); Y cancels, so no RGB conversion is needed.
 //! [`Channel::Red`] for YUV is Y + 1.402·V'. The weights are in 1/32 units
-//! (11 and 68; 45 and −57; 45), each within 0.5 % of BT.601's: small enough
+//! (11 and 68; 45 and −57; 45), each within 0.6 % of BT.601's: small enough
 //! to be signed bytes, so that on x86-64 one `pmaddubsw` forms a weighted
 //! sum of two bytes, and every sum fits 16 bits on every target.
 

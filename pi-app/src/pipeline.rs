@@ -473,8 +473,13 @@ pub enum StripeCheck {
     Misses { line: Span, stripe: Span },
 }
 
-/// Checks the fixed stripe `args` gives against the line in `f`.
+/// Checks the fixed stripe `args` gives against the line in `f`. With
+/// `--floor` the stripe is widened to every row the calibrated floor may
+/// take (see [`Pipeline::prepare`]), which holds the line: `Holds`.
 pub fn check_stripe(args: &DetectArgs, f: &FrameRef) -> StripeCheck {
+    if args.floor.is_some() {
+        return StripeCheck::Holds;
+    }
     let band = || -> Option<(Span, Span)> {
         let (w, h) = (u16::try_from(f.width).ok()?, u16::try_from(f.height).ok()?);
         let stripe = args.config(f.width, f.height, f.format, None).ok()?.stripe;

@@ -203,6 +203,20 @@ fn a_stripe_that_misses_the_line_is_named() {
         let err = stderr(ok);
         assert!(!err.contains("lies in rows"), "{ok:?}: {err}");
     }
+    // With a calibrated floor the stripe is widened to where the floor may
+    // be, which holds the line: nothing to say about the default stripe.
+    let cal = Command::new(env!("CARGO_BIN_EXE_laserline"))
+        .args(["calibrate", "stripe"])
+        .args((57..=61).map(|n| dir.join(format!("img{n:04}.jpg"))))
+        .output()
+        .expect("run laserline");
+    assert!(cal.status.success());
+    let tmp = tempfile::tempdir().unwrap();
+    let floor = tmp.path().join("floor.json");
+    std::fs::write(&floor, &cal.stdout).unwrap();
+    let err = stderr(&["--floor", floor.to_str().unwrap()]);
+    assert!(!err.contains("lies in rows"), "{err}");
+    assert!(err.contains("widened to"), "{err}");
 }
 
 /// `replay --stripe auto` on one file: (decision, stripe rows).
