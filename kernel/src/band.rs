@@ -30,12 +30,12 @@ const THIN: usize = 6;
 const MARGIN: u8 = 24;
 
 /// The rows above and below a peak that the thin-peak test scores in a
-/// frame `height` rows tall: 6 up to 559 rows, 1/80 of the height
-/// from 560 (the same angle as 6 of 480). The line is as thick in the image as the optics make it, and a
-/// sensor with more rows has more of them across it: a 2–4 px line at 480
-/// rows is 8–16 px at 1944 (a 5 MP camera at full size), where 6 rows from
-/// its peak were still on the line and the real drive's frames, scaled to
-/// that size, showed no line at all.
+/// frame `height` rows tall: 6 up to 559 rows, 1/80 of the height from 560
+/// (the same angle as 6 of 480). The line is as thick in the image as the
+/// optics make it, and a sensor with more rows has more of them across it:
+/// a 2–4 px line at 480 rows is 8–16 px at 1944 (a 5 MP camera at full
+/// size), where 6 rows from its peak were still on the line and the real
+/// drive's frames, scaled to that size, showed no line at all.
 pub const fn thin_rows(height: u16) -> usize {
     let t = height as usize / 80;
     if t > THIN {
@@ -46,10 +46,10 @@ pub const fn thin_rows(height: u16) -> usize {
 }
 
 /// The columns the finder samples in a frame `width` columns wide: every
-/// second one up to 959 columns, every 1/320 of the width from 960, so that the
-/// continuity test compares columns the same angle apart at any size (in
-/// frames scaled up from 640 columns, every second column saw the same
-/// speck of floor texture as its neighbour and took it for a line).
+/// second one up to 959 columns, every 1/320 of the width from 960, so
+/// that the continuity test compares columns the same angle apart at any
+/// size (in frames scaled up from 640 columns, every second column saw the
+/// same speck of floor texture as its neighbour and took it for a line).
 pub const fn column_step(width: u16) -> usize {
     let s = width as usize / 320;
     if s > 2 {
@@ -173,8 +173,9 @@ impl<const W: usize, const H: usize> BandFinder<W, H> {
             self.scores[x] = (p >= side.saturating_add(MARGIN) && p > MARGIN) as u8;
         }
         // Continuity: a line's neighbour column peaks within 3 rows; a noise
-        // spike's does not. (Not scaled with the height: at 1944 rows 3 kept
-        // the line and a quarter as wide a band as 12.)
+        // spike's does not. (Not scaled with the height: at 1944 rows, with
+        // every second column sampled, 12 rows let more texture through,
+        // the band's top at row 122 against 338 with 3.)
         for x in (0..w).step_by(step) {
             if self.scores[x] == 0 {
                 continue;

@@ -54,9 +54,9 @@ pub fn run(a: ReplayArgs) -> Result<ExitCode> {
         if let Some((size, band)) = auto_band(&a.detect, &files)? {
             pipe.set_band(size, band);
         }
-    } else {
-        stripe_hint(&a.detect, &files);
     }
+    // With a fixed stripe, the first frame that loads is checked against it.
+    let mut check = !a.detect.stripe_is_auto();
     if let Some(dir) = &a.annotate {
         annotate::ensure_dir(dir)?;
     }
@@ -70,8 +70,11 @@ pub fn run(a: ReplayArgs) -> Result<ExitCode> {
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_else(|| path.display().to_string());
         pb.set_message(name.clone());
-        match process(&a, &mut pipe, path, &name) {
-            Ok(line) => {
+        match process(&a, &mut pipe, path, &name, &mut check) {
+            Ok((line, hint)) => {
+                if let Some(h) = hint {
+                    pb.suspend(|| eprintln!("{h}"));
+                }
                 let mut buf = serde_json::to_vec(&line)?;
                 buf.push(b'\n');
                 pb.suspend(|| -> std::io::Result<()> {
@@ -94,14 +97,29 @@ pub fn run(a: ReplayArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// One file's JSON line, and on the first frame that loads while `check`
+/// is set, what to say when the fixed stripe misses the line (the default
+/// 70–90 % of the height, on a robot whose line sits higher: the verdicts
+/// are then about the floor's texture, and the fix is one flag).
 fn process(
     a: &ReplayArgs,
     pipe: &mut Pipeline,
     path: &Path,
     name: &str,
-) -> Result<crate::report::FrameLine> {
+    check: &mut bool,
+) -> Result<(crate::report::FrameLine, Option<String>)> {
     let frame = frames::load(path)?;
     let f = FrameRef::of(&frame);
+    let hint = match std::mem::take(check).then(|| check_stripe(&a.detect, &f)) {
+        Some(StripeCheck::Misses { line, stripe }) => Some(pipeline::stripe_hint(
+            &a.detect,
+            &path.display().to_string(),
+            f.height,
+            line,
+            stripe,
+        )),
+        _ => None,
+    };
     // Files are independent frames: each primes its own threshold.
     let outcome = pipe
         .process(name, &f, None, true)
@@ -110,28 +128,7 @@ fn process(
         let img = annotate::render(&f, det, &outcome.verdict, name);
         annotate::save(dir, name, &img)?;
     }
-    Ok(outcome.line)
-}
-
-/// Says on stderr when the fixed stripe misses the line in the first frame
-/// that loads (the default 70–90 % of the height, on a robot whose line
-/// sits higher): the verdicts are then about the floor's texture, stops
-/// and turns, and the fix is one flag.
-fn stripe_hint(args: &DetectArgs, files: &[PathBuf]) {
-    let Some((path, frame)) = files
-        .iter()
-        .find_map(|p| frames::load(p).ok().map(|f| (p, f)))
-    else {
-        return;
-    };
-    let f = FrameRef::of(&frame);
-    if let StripeCheck::Misses { line, stripe } = check_stripe(args, &f) {
-        let name = path.display().to_string();
-        eprintln!(
-            "{}",
-            pipeline::stripe_hint(args, &name, f.height, line, stripe)
-        );
-    }
+    Ok((outcome.line, hint))
 }
 
 /// Finds the laser's band from the first frames (of the first frame's

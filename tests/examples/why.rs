@@ -60,7 +60,7 @@ fn main() {
             scene.rig,
             laserline_tests::pipeline::tilt_band(&scene, mid)
         );
-        for x in (0..ww as u16).step_by(ww as usize / 40) {
+        for x in (0..ww as u16).step_by((ww as usize / 40).max(1)) {
             let ct = &t.columns[x as usize];
             print!(
                 "{x}:{:?}/{:?} ",
