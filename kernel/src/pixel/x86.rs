@@ -242,80 +242,64 @@ pub(super) fn yuv422<const UYVY: bool>(src: &[u8], out: &mut [u8], redness: bool
     done
 }
 
-/// As [`yuv422`] with SSSE3: the chroma pairs and each pixel's (Y, V)
-/// gathered by byte shuffles, and each weighted sum one `pmaddubsw` of the
-/// unsigned bytes by signed 8-bit weights in 1/32 units (the reference's
-/// `yuv_redness` and `yuv_red`): 16 pixels in about 27 instructions.
+/// As [`yuv422`] with SSSE3: each weighted sum one `pmaddubsw` of the
+/// unsigned chroma bytes by signed 8-bit weights in 1/32 units (the
+/// reference's `yuv_redness` and `yuv_red`), and the knee in bytes: 16
+/// pixels in 25 instructions, 5 of them shuffles.
+///
+/// The knee per pixel is `clamp(Y + c − 192, 0, 63)` with `c = (45·V') >> 5`
+/// per pair: that is `Y − d` saturating, `d = 192 − c` (14..=372) clamped
+/// to 255 by the unsigned pack (where `d > 255` the knee is 0 either way,
+/// as Y is at most 255), then capped at 63. So R is never formed per pixel:
+/// the pair's `d` and redness are packed side by side and each widened to
+/// its two pixels by one byte unpack.
 #[cfg(target_feature = "ssse3")]
 pub(super) fn yuv422_ssse3<const UYVY: bool>(src: &[u8], out: &mut [u8], redness: bool) -> usize {
     use safe_arch::mul_u8i8_add_horizontal_saturating_m128i as maddubs;
-    use safe_arch::shuffle_av_i8z_all_m128i as shuf;
+    use safe_arch::unpack_high_i8_m128i as hi8;
     if !redness {
         return yuv422::<UYVY>(src, out, redness);
     }
-    // Byte offsets in a pair: [Y0, U, Y1, V].
-    const fn offsets(uyvy: bool) -> [u8; 4] {
-        if uyvy {
-            [1, 0, 3, 2]
-        } else {
-            [0, 1, 2, 3]
-        }
-    }
-    // `[U0, V0, … U3, V3]` of the four pairs in 16 bytes, into bytes
-    // `at..at + 8`, the rest zero.
-    const fn uv(uyvy: bool, at: usize) -> [u8; 16] {
-        let o = offsets(uyvy);
-        let mut m = [0x80u8; 16];
-        let mut k = 0;
-        while k < 4 {
-            m[at + 2 * k] = (4 * k) as u8 + o[1];
-            m[at + 2 * k + 1] = (4 * k) as u8 + o[3];
-            k += 1;
-        }
-        m
-    }
-    // `[Y0, V0, Y1, V0, Y2, V1, …]`: each of the 8 pixels with its pair's V.
-    const fn yv(uyvy: bool) -> [u8; 16] {
-        let o = offsets(uyvy);
-        let mut m = [0u8; 16];
-        let mut k = 0;
-        while k < 4 {
-            m[4 * k] = (4 * k) as u8 + o[0];
-            m[4 * k + 1] = (4 * k) as u8 + o[3];
-            m[4 * k + 2] = (4 * k) as u8 + o[2];
-            m[4 * k + 3] = (4 * k) as u8 + o[3];
-            k += 1;
-        }
-        m
-    }
-    let (uv_lo, uv_hi) = (m128i::from(uv(UYVY, 0)), m128i::from(uv(UYVY, 8)));
-    let yv_m = m128i::from(yv(UYVY));
-    // Weights per (U, V) byte pair and per (Y, V), and what 128 in each
-    // chroma byte adds (subtracted back: the sums are then of U' and V').
+    let low = splat16(0x00ff);
+    // Weights per (U, V) byte pair, and what 128 in each chroma byte adds
+    // (subtracted back: the sums are then of U' and V').
     let w_rg = splat16(((RG_V as i16) << 8) | RG_U as u8 as i16);
     let w_rb = splat16(((RB_V as i16) << 8) | RB_U as u8 as i16);
-    let w_r = splat16(((RED_V as i16) << 8) | 32);
+    let w_v = splat16((RED_V as i16) << 8);
     let off_rg = splat16(128 * (RG_U as i16 + RG_V as i16));
     let off_rb = splat16(128 * (RB_U as i16 + RB_V as i16));
-    let off_r = splat16(128 * RED_V as i16 + 32 * CLIP_KNEE as i16);
+    // 192 − ((45·V − 45·128) >> 5) = (192 + 45·128 / 32) − ((45·V) >> 5):
+    // 45·128 is a multiple of 32, so the floor is unchanged.
+    let d0 = splat16(CLIP_KNEE as i16 + 4 * RED_V as i16);
     let mut done = 0;
     for (o, s) in out.chunks_exact_mut(16).zip(src.chunks_exact(32)) {
         let Ok(o) = <&mut [u8; 16]>::try_from(o) else {
             continue;
         };
         let (a, b) = (load(&s[..16]), load(&s[16..32]));
-        let pairs = or(shuf(a, uv_lo), shuf(b, uv_hi));
-        let rg = sra5(sub16(maddubs(pairs, w_rg), off_rg));
-        let rb = sra5(sub16(maddubs(pairs, w_rb), off_rb));
-        let m = min16(rg, rb);
-        let per_pair = pack_u8(m, m);
-        let per_px = lo8(per_pair, per_pair);
-        // R − 192 per pixel, clamped to 0..=63 by the unsigned pack and a
-        // byte minimum, doubled: the knee.
-        let ra = sra5(sub16(maddubs(shuf(a, yv_m), w_r), off_r));
-        let rb2 = sra5(sub16(maddubs(shuf(b, yv_m), w_r), off_r));
-        let d = min_u8(pack_u8(ra, rb2), splat8((255 - CLIP_KNEE) as i8));
-        store(max_u8(per_px, add8(d, d)), o);
+        // As u16 lanes a pair is [Y0 | U << 8, Y1 | V << 8] (YUYV) or
+        // [U | Y0 << 8, V | Y1 << 8] (UYVY): the 16 lumas, and the 8
+        // pairs as `[U0, V0, U1, V1, …]`, by a mask or shift and a pack.
+        let (lum, uv) = if UYVY {
+            (
+                pack_u8(srl16::<8>(a), srl16::<8>(b)),
+                pack_u8(and(a, low), and(b, low)),
+            )
+        } else {
+            (
+                pack_u8(and(a, low), and(b, low)),
+                pack_u8(srl16::<8>(a), srl16::<8>(b)),
+            )
+        };
+        // `min(a, b) >> 5 = min(a >> 5, b >> 5)`.
+        let rg = sub16(maddubs(uv, w_rg), off_rg);
+        let rb = sub16(maddubs(uv, w_rb), off_rb);
+        let m = sra5(min16(rg, rb));
+        let d = sub16(d0, srl16::<5>(maddubs(uv, w_v)));
+        // Per pair, clamped to 0..=255: redness in bytes 0..8, d in 8..16.
+        let md = pack_u8(m, d);
+        let t = min_u8(subs_u8(lum, hi8(md, md)), splat8((255 - CLIP_KNEE) as i8));
+        store(max_u8(lo8(md, md), add8(t, t)), o);
         done += 16;
     }
     done
