@@ -7,8 +7,11 @@
 //! the window slides: `S[x] = S[x − 1] + s[x + h] − s[x − h − 1]`, so the
 //! window sums are the running sum of those differences, which two
 //! unaligned loads of the row give 16 columns at a time, whatever the
-//! window. Within a vector the running sum takes three shifted adds
-//! (log-step over 8 lanes); the total is carried from lane 7. The sums
+//! window. The 16 columns are split into even and odd ones by a mask and
+//! a shift (16-bit lanes), so that one running sum over 8 lanes (three
+//! shifted adds) of the pairs' differences gives the odd columns' sums,
+//! and one subtraction the even ones'; the total is carried from lane 7.
+//! The sums
 //! wrap in 16 bits, but a window's true sum is at most 31 · 255 < 2¹⁶, so
 //! the wrapping arithmetic is exact.
 //!
@@ -16,6 +19,11 @@
 //! defaults, best of 30): prefix sums of the row kept in a stack buffer
 //! and read back at `x + h + 1` and `x − h` took the pipeline to 4.43–4.48×
 //! the plain read; the sliding differences, with no buffer, 3.98–4.00×.
+//! Widening each half by byte unpacks and scanning both took 15 byte
+//! shuffles per 16 columns, all on one port; the even/odd split takes 5
+//! (640x480 defaults, best of 20–30 alternating runs of the a72 probe:
+//! YUYV 43.8 → 38.1 µs, RGB24 44.5 → 39.1 µs a frame, with the means
+//! below that skip a zero `r_hi`).
 //!
 //! aarch64 keeps the portable path (there it vectorises well and SIMD
 //! running sums would need `unsafe` NEON intrinsics). The means are the
@@ -25,12 +33,11 @@
 use super::mean16;
 use crate::pixel::x86::load;
 use safe_arch::{
-    add_i16_m128i as add16, byte_shl_imm_u128_m128i as bshl, m128i,
-    mul_i16_keep_low_m128i as mullo16, mul_u16_keep_high_m128i as mulhi16,
-    pack_i16_to_u8_m128i as pack_u8, set_splat_i16_m128i as splat16, shr_imm_u16_m128i as srl16,
-    shuffle_ai_f32_all_m128i as pshufd, shuffle_ai_i16_h64all_m128i as pshufhw,
-    store_unaligned_m128i, sub_i16_m128i as sub16, unpack_high_i8_m128i, unpack_low_i8_m128i,
-    zeroed_m128i,
+    add_i16_m128i as add16, bitand_m128i as and, bitor_m128i as or,
+    byte_shl_imm_u128_m128i as bshl, m128i, mul_i16_keep_low_m128i as mullo16,
+    mul_u16_keep_high_m128i as mulhi16, set_i64_m128i, set_splat_i16_m128i as splat16,
+    shl_all_u16_m128i, shr_imm_u16_m128i as srl16, shuffle_ai_f32_all_m128i as pshufd,
+    shuffle_ai_i16_h64all_m128i as pshufhw, store_unaligned_m128i, sub_i16_m128i as sub16,
 };
 
 /// The inclusive prefix of 8 lanes plus `carry` (the running total in every
@@ -47,11 +54,15 @@ fn prefix8(v: m128i, carry: m128i) -> (m128i, m128i) {
     (add16(v, carry), add16(carry, t))
 }
 
-/// The rounded mean of 8 window sums, as [`mean16`] lane by lane.
+/// The rounded mean of 8 window sums, as [`mean16`] lane by lane, from
+/// `a = sum + half` (the running sums carry the `half`). Without `HI`
+/// (`r_hi` zero: every window of 5 or more) the mean is one multiply-high
+/// and a shift.
 #[inline(always)]
-fn means8(sum: m128i, half: m128i, r_hi: m128i, r_lo: m128i) -> m128i {
-    let a = add16(sum, half);
-    srl16::<2>(add16(mullo16(a, r_hi), mulhi16(a, r_lo)))
+fn means8<const HI: bool>(a: m128i, r_hi: m128i, r_lo: m128i) -> m128i {
+    let q = mulhi16(a, r_lo);
+    let q = if HI { add16(mullo16(a, r_hi), q) } else { q };
+    srl16::<2>(q)
 }
 
 /// Smooths the interior `scores[half..w - half]` of a row with the box of
@@ -66,39 +77,61 @@ fn means8(sum: m128i, half: m128i, r_hi: m128i, r_lo: m128i) -> m128i {
 /// after the next step has read what they overwrite. The sums wrap in 16
 /// bits; a window's true sum is at most 31 · 255 < 2¹⁶, so they are exact.
 pub(super) fn smooth_interior(scores: &mut [u8], half: usize, r_hi: u16, r_lo: u16) {
+    if r_hi == 0 {
+        interior::<false>(scores, half, r_hi, r_lo)
+    } else {
+        interior::<true>(scores, half, r_hi, r_lo)
+    }
+}
+
+/// [`smooth_interior`], with or without the `r_hi` part of the means.
+#[inline(always)]
+fn interior<const HI: bool>(scores: &mut [u8], half: usize, r_hi: u16, r_lo: u16) {
     let w = scores.len();
     let k = 2 * half + 1;
     let end = w - half;
     // `black_box`: knowing where the reciprocal comes from, LLVM rebuilds
     // the multiply-high in 32-bit lanes (four `pmuludq` and their
     // shuffles instead of one `pmulhuw`).
-    let (vh, vhi, vlo) = (
-        splat16(half as i16),
+    let (vhi, vlo) = (
         splat16(r_hi as i16),
         core::hint::black_box(splat16(r_lo as i16)),
     );
-    let z = zeroed_m128i();
+    let low = splat16(0x00ff);
+    // A shift by a count in a register, the count through `black_box`:
+    // with a constant shift LLVM folds the odd means' multiply-high, shift
+    // and shift into 32-bit multiplies again (about 10 more instructions).
+    let by8 = core::hint::black_box(set_i64_m128i(0, 8));
     let mut sum: u16 = scores[..k].iter().map(|&v| v as u16).sum();
     let first = mean16(sum, half as u16, r_hi, r_lo);
-    let mut carry = splat16(sum as i16);
+    let mut carry = splat16((sum + half as u16) as i16);
     let mut x = half + 1;
     let mut late: Option<(usize, m128i)> = None;
     while x + 16 + half <= w {
         let (a, b) = (load(&scores[x + half..]), load(&scores[x - half - 1..]));
-        let lo = sub16(unpack_low_i8_m128i(a, z), unpack_low_i8_m128i(b, z));
-        let hi = sub16(unpack_high_i8_m128i(a, z), unpack_high_i8_m128i(b, z));
-        let (lo, c) = prefix8(lo, carry);
-        let (hi, c) = prefix8(hi, c);
+        // The differences of the even and odd columns, each in 8 lanes,
+        // split by a mask and a shift (no byte shuffles: those share one
+        // port, which the widening unpacks made the bound).
+        let d_even = sub16(and(a, low), and(b, low));
+        let d_odd = sub16(srl16::<8>(a), srl16::<8>(b));
+        // The running sum at the odd columns is the carry plus the
+        // prefix of the pairs' sums; the even ones are one odd
+        // difference short of it.
+        let (odd, c) = prefix8(add16(d_even, d_odd), carry);
         carry = c;
-        let v = pack_u8(means8(lo, vh, vhi, vlo), means8(hi, vh, vhi, vlo));
+        let even = sub16(odd, d_odd);
+        let v = or(
+            means8::<HI>(even, vhi, vlo),
+            shl_all_u16_m128i(means8::<HI>(odd, vhi, vlo), by8),
+        );
         if let Some((at, v)) = late.replace((x, v)) {
             store(scores, at, v);
         }
         x += 16;
     }
-    // The carry is the running sum in every lane (`sum` itself when no
-    // step ran).
-    sum = <[u16; 8]>::from(carry)[0];
+    // The carry is the running sum plus `half` in every lane (`sum +
+    // half` itself when no step ran).
+    sum = <[u16; 8]>::from(carry)[0].wrapping_sub(half as u16);
     // The rest one at a time, from a copy of the originals it reads (the
     // late store overwrites some): columns `x − h − 1 ..` (fewer than 16
     // outputs remain, so at most 16 + 2 · 15 + 1 bytes).
