@@ -18,6 +18,8 @@
 //!   peers label, so the same work;
 //! * `kernel with defaults`: the same with the configuration's default
 //!   smoothing along the row and ridge across rows (what the app runs);
+//! * `score only`: `score_row` over the stripe's rows into one row buffer,
+//!   the first stage alone: the least any per-pixel detector does;
 //! * `imageproc`: scores, threshold image, `connected_components` (8-conn.)
 //!   and a stats pass ([`laserline_benches::imageproc_peer`]);
 //! * OpenCV (`benches/opencv_bench.py`, one thread), on the same frames
@@ -143,6 +145,7 @@ struct Times {
     kernel: f64,
     kernel_defaults: f64,
     imageproc: f64,
+    score: f64,
 }
 
 fn name(f: PixelFormat) -> &'static str {
@@ -237,9 +240,9 @@ fn run() -> ExitCode {
         })
     });
     println!(
-        "| frame | format | scene | stripe bytes | memscan µs | kernel µs | imageproc µs | OpenCV thr+CC µs | OpenCV full µs | kernel / memscan | imageproc / kernel | OpenCV thr+CC / kernel | OpenCV full / kernel | kernel with defaults µs | defaults / memscan |"
+        "| frame | format | scene | stripe bytes | memscan µs | kernel µs | imageproc µs | OpenCV thr+CC µs | OpenCV full µs | kernel / memscan | imageproc / kernel | OpenCV thr+CC / kernel | OpenCV full / kernel | kernel with defaults µs | defaults / memscan | score only µs | score / memscan |"
     );
-    println!("|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    println!("|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     let mut failed = false;
     for &(w, h) in &a.sizes {
         let stripe = stripe_rows(h, a.stripe.0, a.stripe.1);
@@ -283,7 +286,9 @@ fn run() -> ExitCode {
                     kernel: f64::INFINITY,
                     kernel_defaults: f64::INFINITY,
                     imageproc: f64::INFINITY,
+                    score: f64::INFINITY,
                 };
+                let mut row = vec![0u8; w];
                 let mut scratch = Vec::new();
                 let ns = |t0: Instant| t0.elapsed().as_secs_f64() * 1e9 / frames.len() as f64;
                 for pass in 0..a.passes {
@@ -304,6 +309,14 @@ fn run() -> ExitCode {
                         black_box(full.process_frame(black_box(&f.data), stride, false).ok());
                     }
                     t.kernel_defaults = t.kernel_defaults.min(ns(t0));
+                    let t0 = Instant::now();
+                    for f in &frames {
+                        for y in stripe.0..stripe.1 {
+                            let r = black_box(f.rows(y, y + 1));
+                            black_box(score_row(format, Channel::Redness, r, &mut row).ok());
+                        }
+                    }
+                    t.score = t.score.min(ns(t0));
                     // imageproc is slow: a third of the passes.
                     if pass % 3 == 0 {
                         let t0 = Instant::now();
@@ -347,7 +360,7 @@ fn run() -> ExitCode {
                     Scene::Noise => "noise",
                 };
                 println!(
-                    "| {w}x{h} | {} | {scene_name} | {bytes} | {} | {} | {} | {} | {} | {:.2} | {:.1} | {} | {} | {} | {:.2} |",
+                    "| {w}x{h} | {} | {scene_name} | {bytes} | {} | {} | {} | {} | {} | {:.2} | {:.1} | {} | {} | {} | {:.2} | {} | {:.2} |",
                     name(format),
                     us(t.memscan),
                     us(t.kernel),
@@ -360,12 +373,14 @@ fn run() -> ExitCode {
                     ratio(cv_full, t.kernel),
                     us(t.kernel_defaults),
                     t.kernel_defaults / t.memscan,
+                    us(t.score),
+                    t.score / t.memscan,
                 );
                 if let Some(j) = json.as_mut() {
                     let num = |v: Option<f64>| v.map_or("null".to_string(), |v| format!("{v:.1}"));
                     let _ = writeln!(
                         j,
-                        "{{\"width\":{w},\"height\":{h},\"format\":\"{}\",\"scene\":\"{scene_name}\",\"stripe\":[{},{}],\"stripe_bytes\":{bytes},\"frames\":{},\"passes\":{},\"threshold\":{:?},\"blobs\":{:?},\"overflow\":{overflow},\"memscan_ns\":{:.1},\"kernel_ns\":{:.1},\"kernel_defaults_ns\":{:.1},\"smooth\":{},\"ridge\":{},\"imageproc_ns\":{:.1},\"opencv_threshold_cc_ns\":{},\"opencv_full_ns\":{},\"opencv\":\"{cv_note}\"}}",
+                        "{{\"width\":{w},\"height\":{h},\"format\":\"{}\",\"scene\":\"{scene_name}\",\"stripe\":[{},{}],\"stripe_bytes\":{bytes},\"frames\":{},\"passes\":{},\"threshold\":{:?},\"blobs\":{:?},\"overflow\":{overflow},\"memscan_ns\":{:.1},\"kernel_ns\":{:.1},\"kernel_defaults_ns\":{:.1},\"score_ns\":{:.1},\"smooth\":{},\"ridge\":{},\"imageproc_ns\":{:.1},\"opencv_threshold_cc_ns\":{},\"opencv_full_ns\":{},\"opencv\":\"{cv_note}\"}}",
                         name(format),
                         stripe.0,
                         stripe.1,
@@ -376,6 +391,7 @@ fn run() -> ExitCode {
                         t.memscan,
                         t.kernel,
                         t.kernel_defaults,
+                        t.score,
                         cfg.smooth,
                         cfg.ridge,
                         t.imageproc,
