@@ -13,6 +13,7 @@ use crate::options::DetectArgs;
 use crate::pipeline::{AppDetector, BandSearch, FrameRef, BAND_FRAMES};
 use anyhow::{bail, Result};
 use clap::Args;
+use laserline_kernel::pixel::score_row;
 use laserline_kernel::PixelFormat;
 use serde::Serialize;
 use std::hint::black_box;
@@ -49,6 +50,9 @@ struct BenchLine {
     kernel_ns_per_frame: f64,
     memscan_ns_per_frame: f64,
     ratio: f64,
+    /// The first stage alone: the stripe's rows scored into one row
+    /// buffer, the least any per-pixel detector does.
+    score_ns_per_frame: f64,
     format: &'static str,
     stripe_bytes: usize,
     passes: u32,
@@ -148,6 +152,9 @@ pub fn run(a: BenchArgs) -> Result<ExitCode> {
     }
     let mut best_kernel = f64::INFINITY;
     let mut best_scan = f64::INFINITY;
+    let mut best_score = f64::INFINITY;
+    let row_bytes = cfg.format.row_bytes(cfg.width as usize);
+    let mut row = vec![0u8; cfg.width as usize];
     for _ in 0..a.passes {
         let t0 = Instant::now();
         for f in &decoded {
@@ -164,6 +171,14 @@ pub fn run(a: BenchArgs) -> Result<ExitCode> {
         }
         black_box(sum);
         best_scan = best_scan.min(t0.elapsed().as_secs_f64());
+        let t0 = Instant::now();
+        for s in &stripes {
+            for r in s.chunks_exact(stride) {
+                let r = black_box(&r[..row_bytes]);
+                black_box(score_row(cfg.format, cfg.channel, r, &mut row).ok());
+            }
+        }
+        best_score = best_score.min(t0.elapsed().as_secs_f64());
     }
     let n = decoded.len() as f64;
     let kernel_ns = best_kernel * 1e9 / n;
@@ -175,6 +190,7 @@ pub fn run(a: BenchArgs) -> Result<ExitCode> {
         kernel_ns_per_frame: kernel_ns,
         memscan_ns_per_frame: scan_ns,
         ratio: kernel_ns / scan_ns,
+        score_ns_per_frame: best_score * 1e9 / n,
         format: match key.2 {
             PixelFormat::Gray8 => "gray8",
             PixelFormat::Yuyv => "yuyv",

@@ -55,6 +55,8 @@ fn prints_the_design_fields_for_rgb_and_yuyv() {
             v["memscan_ns_per_frame"].as_f64().unwrap(),
         );
         assert!(k > 0.0 && m > 0.0, "{v}");
+        // The score stage alone is part of the kernel's work.
+        assert!(v["score_ns_per_frame"].as_f64().unwrap() > 0.0, "{v}");
         let ratio = v["ratio"].as_f64().unwrap();
         assert!((ratio - k / m).abs() <= 1e-9 * ratio, "{v}");
         assert!(v["kernel_state_bytes"].as_u64().unwrap() > 0);
