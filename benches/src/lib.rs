@@ -228,35 +228,7 @@ pub fn render(
     }
 }
 
-/// The memory floor: reads every byte of `bytes` once (as little-endian
-/// u64 words, the tail byte by byte) and returns their wrapping sum, which
-/// the caller passes to `black_box`.
-#[inline(never)]
-pub fn memscan(bytes: &[u8]) -> u64 {
-    // Four sums indexed by the loop's constant, not by `i & 3`: with the
-    // running index LLVM kept the array on the stack and every word was an
-    // add to memory, a chain through store forwarding that read 4–6 bytes
-    // a cycle, a fifth of what the caches give (2026-12-20: 640x480 RGB24
-    // stripes in cache 12.2 µs against 2.3 µs). Here the four sums are two
-    // 128-bit registers, unrolled to 128 bytes a step (named locals, or the
-    // words after the blocks added into `acc[0]`, left it scalar adds of
-    // 8 bytes: 4.3–4.6 µs).
-    let mut blocks = bytes.chunks_exact(32);
-    let mut acc = [0u64; 4];
-    let word = |w: &[u8]| u64::from_le_bytes(w.try_into().expect("8 bytes"));
-    for blk in &mut blocks {
-        for (k, a) in acc.iter_mut().enumerate() {
-            *a = a.wrapping_add(word(&blk[8 * k..8 * k + 8]));
-        }
-    }
-    // The words after the blocks: a sum of their own (see above).
-    let mut words = blocks.remainder().chunks_exact(8);
-    let mut rest: u64 = words.remainder().iter().map(|&b| b as u64).sum();
-    for w in &mut words {
-        rest = rest.wrapping_add(word(w));
-    }
-    acc.iter().fold(rest, |s, &a| s.wrapping_add(a))
-}
+pub use laserline_kernel::memscan::memscan;
 
 /// One blob as the peers report it: OpenCV's statistics.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
@@ -439,24 +411,6 @@ mod tests {
             a.sort();
             b.sort();
             assert_eq!(a, b, "{scene:?}");
-        }
-    }
-
-    #[test]
-    fn memscan_sums_every_byte() {
-        // Every length through the 32-byte blocks, the words after them
-        // and the tail: the sum of the little-endian words, the last
-        // partial word byte by byte.
-        let v: Vec<u8> = (0..200u32).map(|i| (i * 37 + 11) as u8).collect();
-        for n in 0..=v.len() {
-            let want = v[..n].chunks(8).fold(0u64, |a, c| {
-                if c.len() == 8 {
-                    a.wrapping_add(u64::from_le_bytes(c.try_into().unwrap()))
-                } else {
-                    a.wrapping_add(c.iter().map(|&b| b as u64).sum::<u64>())
-                }
-            });
-            assert_eq!(memscan(&v[..n]), want, "length {n}");
         }
     }
 

@@ -83,6 +83,7 @@ pub mod drive;
 pub mod label;
 mod lanes;
 pub mod line;
+pub mod memscan;
 pub mod pixel;
 pub mod range;
 pub mod ridge;
