@@ -31,6 +31,11 @@
 //!
 //! Prints a Markdown table (µs per frame and ratios) and, with `--json`,
 //! one JSON object per row to FILE.
+//!
+//! Four frames stay in cache, so the read is a cache read. A camera's frame
+//! is not in any cache when the kernel first reads it: `--frames 96`
+//! (88 MB of 640x480 RGB24) makes every pass read its frames from memory
+//! (here from L3) instead.
 
 use laserline_benches::{imageproc_peer, memscan, plain, render, stripe_rows, Frame, Scene};
 use laserline_kernel::pixel::score_row;
