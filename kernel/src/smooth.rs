@@ -285,8 +285,13 @@ fn smooth_row_at<const LEVEL: usize, const BLK: usize>(scores: &mut [u8], window
                 *d = a + c;
             }
         }
-        let mut acc = [0u16; BLK];
-        for &t in &tap[..n] {
+        // The first tap is the sums' start (not zeros and an add).
+        let t0 = tap[0] as usize;
+        let mut acc: [u16; BLK] = match lv.get(t0..t0 + BLK) {
+            Some(first) => core::array::from_fn(|i| first[i]),
+            None => [0; BLK], // never: as below
+        };
+        for &t in tap.get(1..n).unwrap_or(&[]) {
             let t = t as usize;
             let Some(src) = lv.get(t..t + BLK) else {
                 break; // never: an offset + BLK <= k - 1 + BLK < span
