@@ -111,22 +111,32 @@ fn block_half(scores: &mut [u8], window: u8) -> Option<usize> {
 /// ends clip, from the original scores (`w ≥ 2 · half + 1`).
 fn clipped_ends(scores: &[u8], half: usize) -> ([u8; 16], [u8; 16]) {
     // Each window is the last one and one more score (from the left end,
-    // or the right going back): a running sum, not a sum per window.
+    // or the right going back): a running sum, not a sum per window. The
+    // windows hold at most `2 · half <= 30` scores, so their reciprocals
+    // come straight from the table (no bounds check, no fallback: 28
+    // aarch64 instructions a pixel were 5 % of a frame's).
+    let half = half.min(MAX_WINDOW as usize / 2);
     let w = scores.len();
+    let (head, tail) = (&scores[..2 * half], &scores[w - 2 * half..]);
     let mut left = [0u8; 16];
     let mut right = [0u8; 16];
-    let mut sum: u32 = scores[..half].iter().map(|&s| s as u32).sum();
-    for (x, o) in left[..half].iter_mut().enumerate() {
-        sum += scores[x + half] as u32;
-        let n = (x + half + 1) as u32;
-        *o = mean(sum, n, recip(n));
+    let mut sum: u32 = head[..half].iter().map(|&s| s as u32).sum();
+    for ((o, &s), n) in left[..half].iter_mut().zip(&head[half..]).zip(half + 1..) {
+        sum += s as u32;
+        *o = mean(sum, n as u32, RECIPS[n & MAX_WINDOW as usize]);
     }
-    let mut sum: u32 = scores[w - half..].iter().map(|&s| s as u32).sum();
-    for (i, o) in right[..half].iter_mut().enumerate().rev() {
-        // Column `w − half + i`, whose window starts at `w − 2·half + i`.
-        sum += scores[w - 2 * half + i] as u32;
-        let n = (2 * half - i) as u32;
-        *o = mean(sum, n, recip(n));
+    let mut sum: u32 = tail[half..].iter().map(|&s| s as u32).sum();
+    for (i, (o, &s)) in right[..half]
+        .iter_mut()
+        .zip(&tail[..half])
+        .enumerate()
+        .rev()
+    {
+        // Column `w − half + i`, whose window starts at `w − 2·half + i`
+        // and holds `2 · half − i` scores.
+        sum += s as u32;
+        let n = 2 * half - i;
+        *o = mean(sum, n as u32, RECIPS[n & MAX_WINDOW as usize]);
     }
     (left, right)
 }
