@@ -440,7 +440,7 @@ impl<const W: usize, const R: usize, const L: usize, const B: usize, const RING:
         if matches!(self.config.threshold, Threshold::Auto) {
             self.next_auto = Some(self.auto_from_stats());
         }
-        let line_columns = self.profile.iter().filter(|(_, p)| p.is_some()).count() as u16;
+        let line_columns = self.profile.line_columns();
         Ok(FrameSummary {
             threshold: self.threshold,
             rows: self.config.stripe.len(),

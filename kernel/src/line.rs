@@ -379,6 +379,13 @@ impl<const W: usize> LineProfile<W> {
     pub fn iter(&self) -> impl Iterator<Item = (u16, Option<LinePoint>)> + '_ {
         (0..self.width).map(move |x| (x, self.at(x)))
     }
+
+    /// How many columns have a line ([`at`](Self::at) is `Some`), without
+    /// forming each point. Meaningful after [`finish`](Self::finish).
+    pub fn line_columns(&self) -> u16 {
+        let w = (self.width as usize).min(W);
+        self.done[..w].iter().filter(|d| d.best.rows != 0).count() as u16
+    }
 }
 
 impl<const W: usize> Default for LineProfile<W> {
@@ -598,6 +605,8 @@ mod tests {
                 proptest::prop_assert_eq!(p.at(x as u16), best, "column {}", x);
                 proptest::prop_assert_eq!(p.second(x as u16), second, "column {}", x);
             }
+            let with_line = (0..w as u16).filter(|&x| p.at(x).is_some()).count();
+            proptest::prop_assert_eq!(p.line_columns() as usize, with_line);
         }
 
         /// The branch-free update equals a plain scan of each column,
