@@ -199,20 +199,35 @@ const fn taps(k: usize, level: usize) -> usize {
 }
 
 /// The level of pair sums for a window of `k`: each level is one more pass
-/// over the block's widened scores, each tap one add of a shifted block;
-/// measured (callgrind, x86-64, 11 columns: levels 0–3 cost 26.6, 24.5,
-/// 22.4 and 23.1 M instructions on the same frames) a pass costs about
-/// 1.25 taps. The cheapest total wins, the lower level on a tie:
-/// 3 → 0 (3 taps), 5 → 1, 11 → 2 (fours, a pair and one: 4 taps), 25 and
-/// 31 → 3.
+/// over the block's widened scores, each tap one add of a shifted block.
+/// The cheapest total wins, the lower level on a tie ([`levels_with`]).
+/// What a pass costs against a tap was measured per target:
+///
+/// * aarch64 (qemu instruction counts, 640x480 defaults, 11 columns,
+///   2026-12-20: levels 0–3 cost 293.7, 250.3, 257.6 and 273.1 k
+///   instructions a frame in the smoothing): a pass about 2.4 taps, so
+///   3 → 0, 5 → 0, 11 → 1 (six pair sums and one), 25 and 31 → 3;
+/// * elsewhere (callgrind, x86-64, 11 columns: 26.6, 24.5, 22.4 and
+///   23.1 M on the same frames; microcontrollers take level 2 whatever
+///   this says): about 1.25 taps, so 3 → 0, 5 → 1, 11 → 2 (fours, a pair
+///   and one: 4 taps), 25 and 31 → 3.
 pub const fn levels(k: usize) -> usize {
-    const fn cost(k: usize, l: usize) -> usize {
-        5 * l + 4 * taps(k, l)
+    #[cfg(target_arch = "aarch64")]
+    const COST: (usize, usize) = (12, 5);
+    #[cfg(not(target_arch = "aarch64"))]
+    const COST: (usize, usize) = (5, 4);
+    levels_with(k, COST.0, COST.1)
+}
+
+/// The level with the least `pass · level + tap · taps(k, level)`.
+pub const fn levels_with(k: usize, pass: usize, tap: usize) -> usize {
+    const fn cost(k: usize, l: usize, pass: usize, tap: usize) -> usize {
+        pass * l + tap * taps(k, l)
     }
     let mut best = 0;
     let mut l = 1;
     while l <= MAX_LEVEL {
-        if cost(k, l) < cost(k, best) {
+        if cost(k, l, pass, tap) < cost(k, best, pass, tap) {
             best = l;
         }
         l += 1;
@@ -447,11 +462,12 @@ mod tests {
 
     #[test]
     fn levels_are_the_cheapest_plan() {
-        assert_eq!(levels(3), 0);
-        assert_eq!(levels(5), 1);
-        assert_eq!(levels(11), 2);
-        assert_eq!(levels(25), 3);
-        assert_eq!(levels(31), 3);
+        // x86-64's measured costs (the portable path's elsewhere).
+        let x86 = |k| levels_with(k, 5, 4);
+        assert_eq!([x86(3), x86(5), x86(11), x86(25), x86(31)], [0, 1, 2, 3, 3]);
+        // aarch64's.
+        let a64 = |k| levels_with(k, 12, 5);
+        assert_eq!([a64(3), a64(5), a64(11), a64(25), a64(31)], [0, 0, 1, 3, 3]);
         assert_eq!((taps(11, 1), taps(25, 2), taps(31, 3)), (6, 7, 6));
     }
 
