@@ -299,11 +299,22 @@ impl<const W: usize> LineProfile<W> {
         let stamp = (dy + 1).min(NO_ROW as u16) as u8;
         let w = (self.width as usize).min(scores.len());
         let (peaks, rows) = (&mut self.peak[..w], &mut self.peak_row[..w]);
-        for ((p, r), &s) in peaks.iter_mut().zip(rows.iter_mut()).zip(&scores[..w]) {
-            let up = s > *p;
-            *p = (*p).max(s);
-            *r = if up { stamp } else { *r };
+        // 32 columns a step (two vectors), then the rest: the loop's own
+        // count and branch once per two vectors.
+        let update = |p: &mut [u8], r: &mut [u8], s: &[u8]| {
+            for ((p, r), &s) in p.iter_mut().zip(r.iter_mut()).zip(s) {
+                let up = s > *p;
+                *p = (*p).max(s);
+                *r = if up { stamp } else { *r };
+            }
+        };
+        let mut pc = peaks.chunks_exact_mut(32);
+        let mut rc = rows.chunks_exact_mut(32);
+        let mut sc = scores[..w].chunks_exact(32);
+        for ((p, r), s) in (&mut pc).zip(&mut rc).zip(&mut sc) {
+            update(p, r, s);
         }
+        update(pc.into_remainder(), rc.into_remainder(), sc.remainder());
     }
 
     /// The peak of column `x` ([`push_peaks`](Self::push_peaks)): its first
