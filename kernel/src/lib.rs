@@ -23,9 +23,6 @@
 //!   no label image is written and finished blobs leave at once.
 //! * [`line`](mod@line) keeps, per column, the sub-pixel row and strength of
 //!   the line (the brightest segment, and the runner-up).
-//! * [`smooth`] averages the scores along the row (the line is horizontal,
-//!   noise is not); [`ridge`] scores a pixel against the rows `d` above and
-//!   below it, so that surfaces fade and a thin line stays.
 //! * [`threshold`] picks the threshold from the stripe's own statistics.
 //! * [`band`] finds the rows the line occupies on clear-floor frames, to
 //!   choose the stripe.
@@ -37,6 +34,9 @@
 //!   and the laser, with one safe state.
 //! * [`strobe`] pairs lit and dark frames when the laser is strobed for
 //!   ambient rejection, and drops pairs the switch spoiled.
+//!
+//! * [`memscan`] is no stage: the plain read of the stripe's bytes that
+//!   every speed figure (`laserline bench`, the benches) is a ratio to.
 //!
 //! [`Detector`] ties them together and owns every buffer.
 //!
