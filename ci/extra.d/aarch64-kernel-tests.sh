@@ -11,13 +11,7 @@
 # (the linker, .cargo/config.toml) and qemu-user.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-TARGET=aarch64-unknown-linux-gnu
-for tool in aarch64-linux-gnu-gcc qemu-aarch64; do
-    command -v "$tool" >/dev/null || {
-        echo "aarch64-kernel-tests.sh: $tool not found (apt install gcc-aarch64-linux-gnu qemu-user)" >&2
-        exit 2
-    }
-done
-rustup target list --installed 2>/dev/null | grep -qx "$TARGET" || rustup target add "$TARGET"
-export CARGO_TARGET_AARCH64_UNKNOWN_LINUX_GNU_RUNNER="qemu-aarch64 -L ${QEMU_LD_PREFIX:-/usr/aarch64-linux-gnu}"
+# TARGET, SYSROOT and the tools' check.
+. ci/aarch64.sh
+export CARGO_TARGET_AARCH64_UNKNOWN_LINUX_GNU_RUNNER="qemu-aarch64 -L $SYSROOT"
 cargo test -q --profile aarch64-ci --target "$TARGET" -p laserline-kernel --lib --tests

@@ -30,16 +30,8 @@ cd "$(dirname "$0")/../.."
 PROFILE=${PROFILE:-aarch64-ci}
 NATIVE_PROFILE=${NATIVE_PROFILE:-release}
 dir_of() { case "$1" in dev) echo debug ;; *) echo "$1" ;; esac; }
-TARGET=aarch64-unknown-linux-gnu
-SYSROOT=${QEMU_LD_PREFIX:-/usr/aarch64-linux-gnu}
-
-for tool in aarch64-linux-gnu-gcc qemu-aarch64; do
-    command -v "$tool" >/dev/null || {
-        echo "aarch64-replay.sh: $tool not found (apt install gcc-aarch64-linux-gnu qemu-user)" >&2
-        exit 2
-    }
-done
-rustup target list --installed 2>/dev/null | grep -qx "$TARGET" || rustup target add "$TARGET"
+# TARGET, SYSROOT and the tools' check.
+. ci/aarch64.sh
 
 WORK=$(mktemp -d)
 trap 'rm -rf "$WORK"' EXIT
