@@ -213,11 +213,20 @@ const fn taps(k: usize, level: usize) -> usize {
 ///   and one: 4 taps), 25 and 31 → 3.
 pub const fn levels(k: usize) -> usize {
     #[cfg(target_arch = "aarch64")]
-    const COST: (usize, usize) = (12, 5);
+    const COST: (usize, usize) = AARCH64_PLAN_COST;
     #[cfg(not(target_arch = "aarch64"))]
-    const COST: (usize, usize) = (5, 4);
+    const COST: (usize, usize) = X86_PLAN_COST;
     levels_with(k, COST.0, COST.1)
 }
+
+/// A pass's and a tap's cost in [`levels`]'s plan on aarch64 (measured
+/// there: a pass about 2.4 taps).
+#[cfg(any(test, target_arch = "aarch64"))]
+const AARCH64_PLAN_COST: (usize, usize) = (12, 5);
+/// The same measured on x86-64 (a pass about 1.25 taps), for every other
+/// target.
+#[cfg(any(test, not(target_arch = "aarch64")))]
+const X86_PLAN_COST: (usize, usize) = (5, 4);
 
 /// The level with the least `pass · level + tap · taps(k, level)`.
 pub const fn levels_with(k: usize, pass: usize, tap: usize) -> usize {
@@ -463,10 +472,10 @@ mod tests {
     #[test]
     fn levels_are_the_cheapest_plan() {
         // x86-64's measured costs (the portable path's elsewhere).
-        let x86 = |k| levels_with(k, 5, 4);
+        let x86 = |k| levels_with(k, X86_PLAN_COST.0, X86_PLAN_COST.1);
         assert_eq!([x86(3), x86(5), x86(11), x86(25), x86(31)], [0, 1, 2, 3, 3]);
         // aarch64's.
-        let a64 = |k| levels_with(k, 12, 5);
+        let a64 = |k| levels_with(k, AARCH64_PLAN_COST.0, AARCH64_PLAN_COST.1);
         assert_eq!([a64(3), a64(5), a64(11), a64(25), a64(31)], [0, 0, 1, 3, 3]);
         assert_eq!((taps(11, 1), taps(25, 2), taps(31, 3)), (6, 7, 6));
     }
