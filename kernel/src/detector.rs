@@ -715,4 +715,60 @@ mod tests {
         assert_eq!(s.rows, 3);
         assert_eq!(d.profile().at(12).unwrap().row, 3.0);
     }
+
+    proptest::proptest! {
+        /// A frame held whole gives what the same rows pushed one by one
+        /// give: any stripe, up to
+        /// the frame's last row, rows padded past their bytes, with and
+        /// without a laser-off frame and the ridge.
+        #[test]
+        fn a_whole_frame_equals_its_rows_pushed(
+            bytes in proptest::collection::vec(proptest::prelude::any::<u8>(), 1200),
+            off_bytes in proptest::collection::vec(0u8..60, 1200),
+            top in 0u16..11, rows in 1u16..12, pad in 0usize..24,
+            with_off: bool, ridge in 0u8..3, auto: bool,
+        ) {
+            let (w, h) = (24u16, 12u16);
+            let stripe = Span::new(top, (top + rows).min(h));
+            let mut c = Config::new(w, h, PixelFormat::Rgb24);
+            c.stripe = stripe;
+            c.corridor = Span::new(0, w);
+            c.threshold = if auto { Threshold::Auto } else { Threshold::Fixed(40) };
+            c.ridge = ridge;
+            c.min_area = 1;
+            let row = 3 * w as usize;
+            let stride = row + pad;
+            // The frame ends with the last row's bytes, as `check_frame`
+            // allows: no padding after it.
+            let len = stride * (h as usize - 1) + row;
+            let (frame, off) = (&bytes[..len], &off_bytes[..len]);
+            let mut whole = Detector::<24, 16, 32, 16, 8>::new(c).unwrap();
+            let mut rows_ = Detector::<24, 16, 32, 16, 8>::new(c).unwrap();
+            // Two frames, so that the second one's priming is its own.
+            for frame in [frame, &bytes[bytes.len() - len..]] {
+                let a = if with_off {
+                    whole.process_frame_minus(frame, off, stride, true)
+                } else {
+                    whole.process_frame(frame, stride, true)
+                }
+                .unwrap();
+                if with_off {
+                    rows_.prime_minus(frame, off, stride).unwrap();
+                } else {
+                    rows_.prime(frame, stride).unwrap();
+                }
+                for y in stripe.start..stripe.end {
+                    let at = y as usize * stride;
+                    if with_off {
+                        rows_.push_row_minus(y, &frame[at..], &off[at..]).unwrap();
+                    } else {
+                        rows_.push_row(y, &frame[at..]).unwrap();
+                    }
+                }
+                let b = rows_.finish().unwrap();
+                proptest::prop_assert_eq!(a, b);
+                proptest::prop_assert_eq!(whole.blobs(), rows_.blobs());
+            }
+        }
+    }
 }
