@@ -10,11 +10,11 @@ use crate::options::{parse_channel, parse_fractions, parse_threshold};
 use crate::pipeline::AppDetector;
 use anyhow::{anyhow, bail, Context, Result};
 use clap::{Args, Subcommand, ValueEnum};
-use laserline_kernel::range::{self, LaserSide, RangeFit, RangeSample};
+use laserline::record::{load_record, Calibration};
+use laserline_kernel::range::{self, LaserSide, RangeFit};
 use laserline_kernel::{Config, Span};
-use serde::{Deserialize, Serialize};
-use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use serde::Serialize;
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Fits of the range model and the stripe, from recorded data.
@@ -78,27 +78,6 @@ pub struct RangeArgs {
     pub side: SideArg,
 }
 
-/// The record as written by the source project's calibration tool.
-#[derive(Deserialize, Debug)]
-struct Record {
-    /// Laser row in each column, −1 (any negative) = none.
-    readings: Vec<f64>,
-    /// Measured distance (mm) by column.
-    distances: BTreeMap<i64, f64>,
-    /// Laser–camera baseline (mm).
-    h: f64,
-    image_width: u32,
-    image_height: u32,
-}
-
-/// A record checked and turned into samples.
-#[derive(Debug)]
-pub struct Calibration {
-    pub h: f64,
-    pub columns: Vec<u32>,
-    pub samples: Vec<RangeSample>,
-}
-
 #[derive(Serialize, Debug)]
 pub struct ResidualJson {
     pub column: u32,
@@ -115,104 +94,6 @@ pub struct RangeJson {
     pub method: &'static str,
     pub residuals: Vec<ResidualJson>,
     pub max_rel_error: Option<f64>,
-}
-
-/// Reads and checks a calibration record; every error names the file and
-/// the field.
-pub fn load_record(path: &Path, side: SideArg) -> Result<Calibration> {
-    let p = path.display();
-    let text = std::fs::read_to_string(path).with_context(|| format!("{p}: cannot read"))?;
-    let r: Record = serde_yaml_ng::from_str(&text).with_context(|| format!("{p}: bad record"))?;
-    if !(r.h.is_finite() && r.h > 0.0) {
-        bail!("{p}: h: {} is not a positive baseline in mm", r.h);
-    }
-    if r.image_width == 0 || r.image_height == 0 {
-        bail!(
-            "{p}: image_width/image_height: {}x{} has no pixels",
-            r.image_width,
-            r.image_height
-        );
-    }
-    if r.readings.len() != r.image_width as usize {
-        bail!(
-            "{p}: readings: {} values, but image_width is {} (one reading per column)",
-            r.readings.len(),
-            r.image_width
-        );
-    }
-    if let Some((i, v)) = r
-        .readings
-        .iter()
-        .enumerate()
-        .find(|(_, v)| !v.is_finite() || **v >= r.image_height as f64)
-    {
-        bail!(
-            "{p}: readings[{i}]: {v} is not a row of a {}-row image (or -1 for none)",
-            r.image_height
-        );
-    }
-    if r.distances.len() < range::MIN_SAMPLES {
-        bail!(
-            "{p}: distances: {} measured columns, at least {} needed",
-            r.distances.len(),
-            range::MIN_SAMPLES
-        );
-    }
-    let centre_row = r.image_height as f64 / 2.0;
-    let mut columns = Vec::new();
-    let mut rows = Vec::new();
-    let mut dists = Vec::new();
-    for (&col, &d) in &r.distances {
-        if col < 0 || col >= r.image_width as i64 {
-            bail!(
-                "{p}: distances: column {col} is outside the image (image_width {})",
-                r.image_width
-            );
-        }
-        if !(d.is_finite() && d > 0.0) {
-            bail!("{p}: distances[{col}]: {d} is not a positive distance in mm");
-        }
-        let row = r.readings[col as usize];
-        if row < 0.0 {
-            bail!(
-                "{p}: distances[{col}]: the column has no laser reading (readings[{col}] = {row})"
-            );
-        }
-        columns.push(col as u32);
-        rows.push(row);
-        dists.push(d);
-    }
-    let side = match side {
-        SideArg::Above => LaserSide::Above,
-        SideArg::Below => LaserSide::Below,
-        SideArg::Auto => {
-            if rows.iter().all(|&r| r < centre_row) {
-                LaserSide::Above
-            } else if rows.iter().all(|&r| r > centre_row) {
-                LaserSide::Below
-            } else {
-                bail!(
-                    "{p}: readings: the measured columns' rows lie on both sides of (or on) the centre row {centre_row}; pass --side above|below"
-                );
-            }
-        }
-    };
-    let samples = rows
-        .iter()
-        .zip(&dists)
-        .map(|(&row, &distance)| RangeSample {
-            pfc: match side {
-                LaserSide::Above => centre_row - row,
-                LaserSide::Below => row - centre_row,
-            },
-            distance,
-        })
-        .collect();
-    Ok(Calibration {
-        h: r.h,
-        columns,
-        samples,
-    })
 }
 
 /// Fits a checked record.
@@ -248,7 +129,12 @@ pub fn fit(cal: &Calibration, method: Method) -> Result<RangeJson> {
 }
 
 fn run_range(a: RangeArgs) -> Result<ExitCode> {
-    let cal = load_record(&a.readings, a.side)?;
+    let side = match a.side {
+        SideArg::Auto => None,
+        SideArg::Above => Some(LaserSide::Above),
+        SideArg::Below => Some(LaserSide::Below),
+    };
+    let cal = load_record(&a.readings, side)?;
     let out = fit(&cal, a.method).with_context(|| format!("{}", a.readings.display()))?;
     println!("{}", serde_json::to_string(&out)?);
     Ok(ExitCode::SUCCESS)

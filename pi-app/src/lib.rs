@@ -11,3 +11,4 @@ pub mod floor;
 pub mod frames;
 pub mod options;
 pub mod ranges;
+pub mod record;
