@@ -14,13 +14,17 @@
 //!   `replay` with the detector flags: an error names `--config` and the
 //!   file; what it accepts comes only from known keys, keeps the command
 //!   line's own arguments, and parses or fails like the same flags typed;
-//! * 4 — TODO(calibrate): the calibration record (YAML) parser, once it is
-//!   in main.
+//! * 4 — a calibration record's text (YAML) through `record::parse_record`
+//!   (`calibrate range`): an error starts with the file's name; a record it
+//!   accepts has a positive baseline and enough samples, each finite, from
+//!   measured columns inside the image in order; and both range fits run on
+//!   it without a panic, a fit they return being finite.
 #![no_main]
 
 use clap::Parser;
 use laserline::frames;
 use laserline::options::{self, DetectArgs};
+use laserline::record;
 use laserline_fuzz::Bytes;
 use laserline_kernel::{ConfigError, Detector, PixelFormat, Span};
 use libfuzzer_sys::fuzz_target;
@@ -233,6 +237,51 @@ fn config_file(data: &[u8]) {
     }
 }
 
+fn calibration_record(data: &[u8]) {
+    use laserline_kernel::range::{self, LaserSide};
+    // The first byte picks `--side`: auto, above or below.
+    let Some((&side, text)) = data.split_first() else {
+        return;
+    };
+    let side = match side % 3 {
+        0 => None,
+        1 => Some(LaserSide::Above),
+        _ => Some(LaserSide::Below),
+    };
+    let text = String::from_utf8_lossy(text);
+    let cal = match record::parse_record(&text, "rec.yml", side) {
+        Ok(cal) => cal,
+        Err(e) => {
+            let m = format!("{e:#}");
+            assert!(m.starts_with("rec.yml: "), "{m}");
+            return;
+        }
+    };
+    assert!(cal.h.is_finite() && cal.h > 0.0, "h {}", cal.h);
+    assert!(cal.samples.len() >= range::MIN_SAMPLES);
+    assert_eq!(cal.columns.len(), cal.samples.len());
+    assert!(
+        cal.columns.windows(2).all(|w| w[0] < w[1]),
+        "{:?}",
+        cal.columns
+    );
+    for s in &cal.samples {
+        assert!(
+            s.pfc.is_finite() && s.distance.is_finite() && s.distance > 0.0,
+            "{s:?}"
+        );
+    }
+    for fit in [range::fit_minimax, range::fit_angle] {
+        if let Ok(f) = fit(cal.h, &cal.samples) {
+            assert!(f.rpc.is_finite() && f.ro.is_finite(), "{f:?}");
+            for s in &cal.samples {
+                let _ = f.residual(cal.h, s);
+            }
+            let _ = f.max_rel_error(cal.h, &cal.samples);
+        }
+    }
+}
+
 fn image_bytes(data: &[u8]) {
     let Ok(frame) = frames::decode(data) else {
         return;
@@ -280,9 +329,6 @@ fuzz_target!(|data: &[u8]| {
         1 => command_line(rest),
         2 => image_bytes(rest),
         3 => config_file(rest),
-        // TODO(calibrate): fuzz the calibration record parser here when it
-        // lands: any bytes → parse → a record with image size, h and at
-        // least the points the fit needs, or an error naming the field.
-        _ => {}
+        _ => calibration_record(rest),
     }
 });
