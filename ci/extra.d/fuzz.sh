@@ -10,6 +10,10 @@
 # check, a hang or unbounded memory, which need none; without ASan the
 # targets run 3-6 times as many inputs in the same time and the cold build
 # (about 2 min of 2 cores) takes a fifth less.
+#
+# First the targets' own lints and format: the fuzz crate is a workspace
+# of its own, which the main `cargo clippy --workspace` does not reach.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
+(cd fuzz && cargo fmt --check && RUSTC_BOOTSTRAP=1 cargo clippy -q --bins -- -D warnings)
 FUZZ_SANITIZER=${FUZZ_SANITIZER:-none} exec bash fuzz/smoke.sh "${FUZZ_SECONDS:-20}"

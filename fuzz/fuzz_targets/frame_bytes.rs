@@ -31,10 +31,11 @@ type Det = Detector<W, 256, 512, 64>;
 /// Largest frame built by cycling (bytes), to keep one run fast.
 const MAX_CYCLED: usize = 1 << 16;
 
-fn outcome(
-    d: &Det,
-    s: &FrameSummary,
-) -> (FrameSummary, Vec<BlobKey>, Vec<Option<(u32, u32, u16)>>) {
+/// What one frame gave: its summary, its blobs and each column's line
+/// point (row bits, strength, thickness).
+type Outcome = (FrameSummary, Vec<BlobKey>, Vec<Option<(u32, u32, u16)>>);
+
+fn outcome(d: &Det, s: &FrameSummary) -> Outcome {
     let prof = d
         .profile()
         .iter()

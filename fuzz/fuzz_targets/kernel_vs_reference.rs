@@ -305,7 +305,7 @@ fn run<const R: usize, const L: usize, const B: usize>(inp: &Input) {
     // Hysteresis over the frames of a stream when there are several.
     let mut steering = Steering::<W>::new(SteeringParams {
         hysteresis: (frames > 1).then(Hysteresis::default),
-        nearer_is_up: inp.stride_extra % 2 == 0,
+        nearer_is_up: inp.stride_extra.is_multiple_of(2),
         ..SteeringParams::default()
     });
     for k in 0..frames {
@@ -331,7 +331,7 @@ fn run<const R: usize, const L: usize, const B: usize>(inp: &Input) {
         check_verdict(&steering.decide(det.profile(), &s, &cfg), &s, &cfg);
         // Some streams calibrate on their first frame (refused or not):
         // the later frames are judged against its rows and peaks.
-        if k == 0 && frames > 1 && inp.stride_extra % 3 == 0 {
+        if k == 0 && frames > 1 && inp.stride_extra.is_multiple_of(3) {
             let band = PriorBand::uniform(0.04 * cfg.height as f32 + 1.0);
             let _ = steering.calibrate(det.profile(), &s, &cfg, band);
         }
