@@ -18,7 +18,12 @@
 //!   (`calibrate range`): an error starts with the file's name; a record it
 //!   accepts has a positive baseline and enough samples, each finite, from
 //!   measured columns inside the image in order; and both range fits run on
-//!   it without a panic, a fit they return being finite.
+//!   it without a panic, a fit they return being finite;
+//! * 5 — a `--floor` file's text (`calibrate stripe`'s JSON) through
+//!   `Floor::parse`, then as the app applies it: the band (plain, or from
+//!   `--floor-tilt` and `--rig`), the rows it widens the stripe to, the
+//!   steering's prior and peaks (refusals are errors, not panics), and a
+//!   frame judged against it: a blank frame stops, having no line.
 #![no_main]
 
 use clap::Parser;
@@ -282,6 +287,92 @@ fn calibration_record(data: &[u8]) {
     }
 }
 
+fn floor_file(data: &[u8]) {
+    use laserline::floor::Floor;
+    use laserline_kernel::decide::{Decision, PriorBand, Steering, SteeringParams};
+    // The first byte picks the band's flags.
+    let Some((&flags, text)) = data.split_first() else {
+        return;
+    };
+    let path = std::path::Path::new("floor.json");
+    let f = match Floor::parse(path, &String::from_utf8_lossy(text)) {
+        Ok(f) => f,
+        Err(e) => {
+            let m = format!("{e:#}");
+            assert!(m.starts_with("--floor floor.json: "), "{m}");
+            return;
+        }
+    };
+    let (width, height) = (f.file.width, f.file.height);
+    // Degrees and millimetres: the simulator's usual build.
+    let tilt = [
+        "--floor",
+        "floor.json",
+        "--floor-tilt",
+        "1.2:1.2",
+        "--rig",
+        "90:40:420",
+        "--nearer",
+        "down",
+    ];
+    let d = options::test_args(if flags & 1 != 0 { &tilt } else { &[] });
+    // The blank frame below is allocated: keep one run small.
+    if width as u64 * height as u64 > 1 << 20 {
+        return;
+    }
+    let Ok(cfg) = d.config(width, height, PixelFormat::Rgb24, None) else {
+        return; // a frame size the kernel refuses, for any floor
+    };
+    let rows = &f.file.floor_rows;
+    let band = match d.floor_band(rows, cfg.width, cfg.height) {
+        Ok(b) => b,
+        Err(e) => {
+            let m = e.to_string();
+            assert!(m.starts_with("--floor") || m.starts_with("--rig"), "{m}");
+            return;
+        }
+    };
+    let prior = |x: u16| rows.get(x as usize).copied().flatten();
+    let margin = PriorBand::MARGIN_FRACTION * cfg.height as f32;
+    if let Some(s) = band.floor_rows(cfg.width, cfg.height, prior, margin) {
+        assert!(s.start < s.end && s.end <= cfg.height, "{s:?}");
+    }
+    let mut steering = Steering::<4096>::new(SteeringParams::default());
+    if steering.set_prior(cfg.width, prior, band).is_err() {
+        return;
+    }
+    if let Ok(Some(peaks)) = f.peaks_for(&cfg) {
+        let _ = steering.set_prior_peaks(cfg.width, |x| peaks.get(x as usize).copied().flatten());
+    }
+    // A blank frame has no line: whatever the floor, it stops.
+    let Ok(mut det) = AppDetector::new(cfg) else {
+        return;
+    };
+    let stride = PixelFormat::Rgb24.row_bytes(cfg.width as usize);
+    let frame = vec![0u8; stride * cfg.height as usize];
+    let s = det
+        .process_frame(&frame, stride, true)
+        .expect("a frame of the configured size");
+    let v = steering.decide(det.profile(), &s, &cfg);
+    assert_eq!(v.decision, Decision::Stop, "{v:?}");
+    // The line drawn on the calibrated rows: whatever is decided, the
+    // verdict's numbers are fractions.
+    let mut frame = frame;
+    for x in 0..cfg.width as usize {
+        if let Some(r) = prior(x as u16) {
+            let o = r as usize * stride + 3 * x;
+            frame[o..o + 3].copy_from_slice(&[255, 40, 40]);
+        }
+    }
+    let s = det
+        .process_frame(&frame, stride, true)
+        .expect("a frame of the configured size");
+    let v = steering.decide(det.profile(), &s, &cfg);
+    for f in [v.line_coverage, v.free_left, v.free_right] {
+        assert!((0.0..=1.0).contains(&f), "{v:?}");
+    }
+}
+
 fn image_bytes(data: &[u8]) {
     let Ok(frame) = frames::decode(data) else {
         return;
@@ -324,11 +415,12 @@ fuzz_target!(|data: &[u8]| {
     let Some((&sel, rest)) = data.split_first() else {
         return;
     };
-    match sel % 5 {
+    match sel % 6 {
         0 => value_parsers(rest),
         1 => command_line(rest),
         2 => image_bytes(rest),
         3 => config_file(rest),
-        _ => calibration_record(rest),
+        4 => calibration_record(rest),
+        _ => floor_file(rest),
     }
 });
