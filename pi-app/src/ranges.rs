@@ -62,30 +62,48 @@ impl RangeArgs {
         let p = path.display();
         let text =
             std::fs::read_to_string(path).with_context(|| format!("--range {p}: cannot read"))?;
-        let m: ModelFile = serde_json::from_str(&text)
+        self.parse(&p.to_string(), &text).map(Some)
+    }
+
+    /// Parses and checks a range model's text, `name` being its file: every
+    /// error starts with `--range NAME: ` and names the field. The model
+    /// is kept in `f32`, the kernel's type, so each field must be finite
+    /// there too (1e300 is a finite `f64` and an infinite `f32`), and `h`
+    /// and `rpc` positive there (1e-50 is a positive `f64` and 0 in `f32`).
+    pub fn parse(&self, name: &str, text: &str) -> Result<Ranger> {
+        let p = name;
+        let m: ModelFile = serde_json::from_str(text)
             .with_context(|| format!("--range {p}: not a `calibrate range` result"))?;
-        for (name, v) in [("rpc", m.rpc), ("ro", m.ro), ("h", m.h)] {
-            if !v.is_finite() {
-                bail!("--range {p}: {name}: {v} is not a number");
+        let [rpc, ro, h] = [("rpc", m.rpc), ("ro", m.ro), ("h", m.h)].map(|(name, v)| {
+            let f = v as f32;
+            if f.is_finite() {
+                Ok(f)
+            } else if v.is_finite() {
+                Err(anyhow::anyhow!(
+                    "--range {p}: {name}: {v:e} is too large (the kernel keeps it as an f32)"
+                ))
+            } else {
+                Err(anyhow::anyhow!("--range {p}: {name}: {v} is not a number"))
             }
-        }
-        if m.h <= 0.0 || m.rpc <= 0.0 {
+        });
+        let (rpc, ro, h) = (rpc?, ro?, h?);
+        if !(h > 0.0 && rpc > 0.0) {
             bail!(
                 "--range {p}: h and rpc must be positive (h {}, rpc {})",
                 m.h,
                 m.rpc
             );
         }
-        Ok(Some(Ranger {
-            rpc: m.rpc as f32,
-            ro: m.ro as f32,
-            h: m.h as f32,
+        Ok(Ranger {
+            rpc,
+            ro,
+            h,
             side: match self.laser_side {
                 Side::Above => LaserSide::Above,
                 Side::Below => LaserSide::Below,
             },
             scan: self.scan,
-        }))
+        })
     }
 }
 
@@ -181,6 +199,41 @@ impl Ranger {
 mod tests {
     use super::*;
     use laserline_kernel::runs::Run;
+
+    #[test]
+    fn a_model_must_fit_the_kernels_f32_and_errors_name_the_field() {
+        let a = RangeArgs {
+            range: None,
+            laser_side: Side::Below,
+            scan: false,
+        };
+        let r = a
+            .parse("m.json", r#"{"rpc":0.0033,"ro":-0.005,"h":22.5,"x":1}"#)
+            .unwrap();
+        assert_eq!(
+            (r.rpc, r.ro, r.h, r.side),
+            (0.0033, -0.005, 22.5, LaserSide::Below)
+        );
+        for (text, says) in [
+            (
+                r#"{"rpc":1e300,"ro":0,"h":22.5}"#,
+                "rpc: 1e300 is too large",
+            ),
+            (
+                r#"{"rpc":0.003,"ro":-1e40,"h":22.5}"#,
+                "ro: -1e40 is too large",
+            ),
+            (r#"{"rpc":1e-50,"ro":0,"h":22.5}"#, "must be positive"),
+            (r#"{"rpc":0.003,"ro":0,"h":-1}"#, "must be positive"),
+            (r#"{"rpc":0.003,"ro":0}"#, "not a `calibrate range` result"),
+        ] {
+            let e = format!("{:#}", a.parse("m.json", text).unwrap_err());
+            assert!(
+                e.starts_with("--range m.json: ") && e.contains(says),
+                "{says}: {e}"
+            );
+        }
+    }
 
     #[test]
     fn ranges_are_null_where_there_is_no_line_and_scan_is_ordered_by_angle() {
