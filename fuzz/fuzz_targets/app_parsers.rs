@@ -23,7 +23,12 @@
 //!   `Floor::parse`, then as the app applies it: the band (plain, or from
 //!   `--floor-tilt` and `--rig`), the rows it widens the stripe to, the
 //!   steering's prior and peaks (refusals are errors, not panics), and a
-//!   frame judged against it: a blank frame stops, having no line.
+//!   frame judged against it: a blank frame stops, having no line;
+//! * 6 — a `--range` model's text (`calibrate range`'s JSON) through
+//!   `RangeArgs::parse`: an error starts with `--range` and the file; a
+//!   model it accepts gives, on any row of a frame, no distance or a
+//!   finite positive one, and its per-column ranges and scan block for a
+//!   line profile are finite.
 #![no_main]
 
 use clap::Parser;
@@ -373,6 +378,68 @@ fn floor_file(data: &[u8]) {
     }
 }
 
+fn range_model(data: &[u8]) {
+    use laserline::ranges::{RangeArgs, Side};
+    use laserline_kernel::range::Ranging;
+    use laserline_kernel::runs::Run;
+    use laserline_kernel::LineProfile;
+    // The first byte picks the laser's side and the scan block.
+    let Some((&flags, text)) = data.split_first() else {
+        return;
+    };
+    let a = RangeArgs {
+        range: Some("range.json".into()),
+        laser_side: if flags & 1 != 0 {
+            Side::Below
+        } else {
+            Side::Above
+        },
+        scan: flags & 2 != 0,
+    };
+    let r = match a.parse("range.json", &String::from_utf8_lossy(text)) {
+        Ok(r) => r,
+        Err(e) => {
+            let m = format!("{e:#}");
+            assert!(m.starts_with("--range range.json: "), "{m}");
+            return;
+        }
+    };
+    for height in [2u16, 240, 1232] {
+        let m = r.model(height);
+        for k in 0..=64 {
+            let row = k as f32 * (height - 1) as f32 / 64.0;
+            if let Some(d) = m.distance(row) {
+                assert!(d.is_finite() && d > 0.0, "{m:?} row {row}: {d}");
+            }
+        }
+    }
+    // A line on a different row in each of 16 columns of a 240-row frame.
+    let mut p: LineProfile<16> = LineProfile::new();
+    p.reset(16, 0, 0);
+    for y in 0..240u16 {
+        let x = (y / 15) as usize;
+        let mut scores = [0u8; 16];
+        scores[x] = 200;
+        let run = [Run {
+            start: x as u16,
+            end: x as u16 + 1,
+        }];
+        p.push_row(y, &scores, &run, 10);
+    }
+    p.finish();
+    let f = r.frame(&p, 240);
+    assert_eq!(f.ranges_mm.len(), 16);
+    for d in f.ranges_mm.iter().flatten() {
+        assert!(d.is_finite() && *d > 0.0, "{d}");
+    }
+    if let Some(s) = f.scan {
+        assert!(s.angle_min <= s.angle_max && s.ranges.len() == 16, "{s:?}");
+        for d in s.ranges.iter().flatten() {
+            assert!(d.is_finite() && *d > 0.0, "{d}");
+        }
+    }
+}
+
 fn image_bytes(data: &[u8]) {
     let Ok(frame) = frames::decode(data) else {
         return;
@@ -415,12 +482,13 @@ fuzz_target!(|data: &[u8]| {
     let Some((&sel, rest)) = data.split_first() else {
         return;
     };
-    match sel % 6 {
+    match sel % 7 {
         0 => value_parsers(rest),
         1 => command_line(rest),
         2 => image_bytes(rest),
         3 => config_file(rest),
         4 => calibration_record(rest),
-        _ => floor_file(rest),
+        5 => floor_file(rest),
+        _ => range_model(rest),
     }
 });
