@@ -42,7 +42,14 @@ import re
 import subprocess
 import sys
 
-BRANCH = re.compile(r'^(b\.\w+|b|cbnz|cbz|tbnz|tbz)\s+(?:.*?,\s*)?(?:#?0x)?([0-9a-f]+)\s*<')
+BRANCH_AARCH64 = re.compile(r'^(b\.\w+|b|cbnz|cbz|tbnz|tbz)\s+(?:.*?,\s*)?(?:#?0x)?([0-9a-f]+)\s*<')
+# x86-64 (objdump's AT&T syntax): jumps to a direct address.
+BRANCH_X86 = re.compile(r'^(j\w+)\s+([0-9a-f]+)\s*<')
+BRANCH = BRANCH_AARCH64
+TRIPLE, CPU = 'aarch64', 'cortex-a72'
+# objdump's comments: `//` in aarch64 (where `#` marks an immediate), `#`
+# in x86-64's AT&T syntax.
+COMMENT = r'\s*//.*$'
 TRACE = re.compile(rb'\[[0-9a-f]+/([0-9a-f]+)/')
 
 
@@ -81,7 +88,7 @@ def disassemble(objdump, binary):
         m = re.match(r'^\s+([0-9a-f]+):\s+(.*)$', line)
         if m and func:
             a = int(m.group(1), 16)
-            t = re.sub(r'\s*//.*$', '', m.group(2)).strip()
+            t = re.sub(COMMENT, '', m.group(2)).strip()
             ins.append((a, t))
             funcs[a] = func
     return ins, funcs
@@ -127,7 +134,7 @@ def mca_cycles(mca, body):
     last = body[-1][1]
     lines.append(re.sub(r'(?:#?0x)?[0-9a-f]+\s*<[^>]*>', '.Lloop', last))
     src = '\n'.join(lines) + '\n'
-    r = subprocess.run([mca, '-mtriple=aarch64', '-mcpu=cortex-a72', '-iterations=200'],
+    r = subprocess.run([mca, f'-mtriple={TRIPLE}', f'-mcpu={CPU}', '-iterations=200'],
                        input=src, capture_output=True, text=True)
     if r.returncode != 0:
         return None, r.stderr.strip().splitlines()[:2]
@@ -146,6 +153,10 @@ def main():
     ap.add_argument('--frames', type=int, required=True)
     ap.add_argument('--stripe-bytes', type=int, required=True)
     ap.add_argument('--base', type=lambda s: int(s, 0), default=0x5500000000)
+    ap.add_argument('--arch', choices=['aarch64', 'x86_64'], default='aarch64',
+                    help='x86_64: the same method for an x86-64 build under qemu-x86_64, '
+                         'to check it against a machine that can be timed (benches/model_check.sh)')
+    ap.add_argument('--cpu', default='cortex-a72', help="llvm-mca's -mcpu")
     ap.add_argument('--objdump', default='aarch64-linux-gnu-objdump')
     ap.add_argument('--mca', default='llvm-mca')
     ap.add_argument('--min-share', type=float, default=0.01)
@@ -153,6 +164,11 @@ def main():
     ap.add_argument('--dram-gbps', default='2:5')
     ap.add_argument('--ghz', type=float, default=1.5)
     a = ap.parse_args()
+    global BRANCH, TRIPLE, CPU, COMMENT
+    if a.arch == 'x86_64':
+        BRANCH, TRIPLE, CPU, COMMENT = BRANCH_X86, 'x86_64', a.cpu, r'\s*#.*$'
+    else:
+        BRANCH, TRIPLE, CPU = BRANCH_AARCH64, 'aarch64', a.cpu
     ck, c2k = counts(a.counts_k, a.base), counts(a.counts_2k, a.base)
     n = a.k * a.frames
     per = {pc: (c2k[pc] - ck.get(pc, 0)) / n for pc in c2k}
@@ -199,7 +215,9 @@ def main():
     comp_lo, comp_hi = us(cyc_lo), us(cyc_hi)
     est = [max(comp_lo, mem_lo), comp_hi + mem_hi]
     print(json.dumps({
-        'aarch64_insns_per_frame': round(total),
+        'arch': a.arch,
+        'mca_cpu': a.cpu,
+        'aarch64_insns_per_frame' if a.arch == 'aarch64' else 'insns_per_frame': round(total),
         'insns_inside_probe_binary': round(inside_binary),
         'loops_modelled': rows,
         'insns_in_modelled_loops': round(covered),
