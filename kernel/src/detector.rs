@@ -718,9 +718,8 @@ mod tests {
 
     proptest::proptest! {
         /// A frame held whole gives what the same rows pushed one by one
-        /// give: any stripe, up to
-        /// the frame's last row, rows padded past their bytes, with and
-        /// without a laser-off frame and the ridge.
+        /// give: any stripe, up to the frame's last row, rows padded past
+        /// their bytes, with and without a laser-off frame and the ridge.
         #[test]
         fn a_whole_frame_equals_its_rows_pushed(
             bytes in proptest::collection::vec(proptest::prelude::any::<u8>(), 1200),
