@@ -38,6 +38,14 @@ pub struct BenchArgs {
     /// pixel pair). Default: as decoded (RGB24 or grey).
     #[arg(long = "as", value_parser = ["decoded", "yuyv"], default_value = "decoded")]
     pub as_format: String,
+    /// Hold every decoded frame this many times, each copy its own memory,
+    /// and time passes over all of them: with enough copies the frames no
+    /// longer fit any cache and are read from DRAM, as a frame the camera
+    /// just wrote by DMA is (on a Pi 4 the 85 floor-blocks photographs
+    /// already are; on a desktop with a large L3, `--copies 12` is about
+    /// 1 GB of 640x480 RGB24).
+    #[arg(long, default_value_t = 1)]
+    pub copies: u32,
     /// Image files or folders, all of one size.
     #[arg(required = true)]
     pub paths: Vec<PathBuf>,
@@ -46,6 +54,9 @@ pub struct BenchArgs {
 #[derive(Serialize, Debug)]
 struct BenchLine {
     frames: usize,
+    /// Copies of each frame timed (`--copies`); the per-frame times are
+    /// per frame processed, copies included.
+    copies: u32,
     width: u32,
     stripe_rows: u16,
     kernel_ns_per_frame: f64,
@@ -66,6 +77,9 @@ pub fn run(a: BenchArgs) -> Result<ExitCode> {
     if a.passes == 0 {
         bail!("--passes 0: need at least one pass");
     }
+    if a.copies == 0 {
+        bail!("--copies 0: need at least one copy of each frame");
+    }
     let files = frames::expand(&a.paths)?;
     if files.is_empty() {
         bail!("no image files in the given paths");
@@ -80,6 +94,22 @@ pub fn run(a: BenchArgs) -> Result<ExitCode> {
             f = to_yuyv(&f);
         }
         decoded.push(f);
+    }
+    let files_n = decoded.len();
+    // Each copy its own allocation, after the originals: a pass reads every
+    // copy once.
+    let originals = decoded.clone();
+    for _ in 1..a.copies {
+        decoded.extend(originals.iter().cloned());
+    }
+    drop(originals);
+    if a.copies > 1 {
+        let bytes: usize = decoded.iter().map(|f| f.data.len()).sum();
+        eprintln!(
+            "laserline bench: {files_n} frames x {} copies, {:.0} MB of frames",
+            a.copies,
+            bytes as f64 / 1e6
+        );
     }
     let first = &decoded[0];
     let key = (first.width, first.height, first.format);
@@ -156,7 +186,8 @@ pub fn run(a: BenchArgs) -> Result<ExitCode> {
     let kernel_ns = best_kernel * 1e9 / n;
     let scan_ns = best_scan * 1e9 / n;
     let line = BenchLine {
-        frames: decoded.len(),
+        frames: files_n,
+        copies: a.copies,
         width: key.0,
         stripe_rows: cfg.stripe.len(),
         kernel_ns_per_frame: kernel_ns,

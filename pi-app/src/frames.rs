@@ -5,6 +5,7 @@ use laserline_kernel::PixelFormat;
 use std::path::{Path, PathBuf};
 
 /// A decoded frame: packed rows, no padding.
+#[derive(Clone)]
 pub struct Frame {
     pub width: u32,
     pub height: u32,

@@ -63,6 +63,33 @@ fn prints_the_design_fields_for_rgb_and_yuyv() {
     }
 }
 
+/// `--copies`: each frame held several times; `frames` still counts the
+/// files, `copies` says how many of each were timed, and stderr says how
+/// much memory that is.
+#[test]
+fn copies_multiply_the_frames_timed_not_the_files() {
+    let dir = tempfile::tempdir().unwrap();
+    frame(dir.path(), "a.png");
+    frame(dir.path(), "b.png");
+    let d = dir.path().to_str().unwrap();
+    let (code, out, err) = bench(&["--stripe", "0.50:0.75", "--passes", "2", "--copies", "3", d]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).expect("JSON");
+    assert_eq!(
+        (v["frames"].as_u64(), v["copies"].as_u64()),
+        (Some(2), Some(3)),
+        "{v}"
+    );
+    assert!(v["kernel_ns_per_frame"].as_f64().unwrap() > 0.0, "{v}");
+    assert!(err.contains("2 frames x 3 copies"), "{err}");
+    // One copy (the default) says so too, and prints nothing on stderr.
+    let (code, out, err) = bench(&["--stripe", "0.50:0.75", "--passes", "1", d]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).expect("JSON");
+    assert_eq!(v["copies"], 1);
+    assert!(err.is_empty(), "{err}");
+}
+
 #[test]
 fn stripe_auto_finds_the_line_band() {
     let dir = tempfile::tempdir().unwrap();
@@ -102,4 +129,7 @@ fn mixed_sizes_and_no_frames_are_errors() {
     let (code, _, err) = bench(&["--passes", "0", dir.path().join("a.png").to_str().unwrap()]);
     assert_ne!(code, 0);
     assert!(err.contains("--passes"), "{err}");
+    let (code, _, err) = bench(&["--copies", "0", dir.path().join("a.png").to_str().unwrap()]);
+    assert_ne!(code, 0);
+    assert!(err.contains("--copies"), "{err}");
 }
