@@ -17,6 +17,14 @@ fn frame(dir: &Path, name: &str) {
     img.save(dir.join(name)).expect("write frame");
 }
 
+/// A folder with two such frames.
+fn two_frames() -> tempfile::TempDir {
+    let dir = tempfile::tempdir().unwrap();
+    frame(dir.path(), "a.png");
+    frame(dir.path(), "b.png");
+    dir
+}
+
 fn bench(args: &[&str]) -> (i32, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_laserline"))
         .arg("bench")
@@ -32,9 +40,7 @@ fn bench(args: &[&str]) -> (i32, String, String) {
 
 #[test]
 fn prints_the_design_fields_for_rgb_and_yuyv() {
-    let dir = tempfile::tempdir().unwrap();
-    frame(dir.path(), "a.png");
-    frame(dir.path(), "b.png");
+    let dir = two_frames();
     let d = dir.path().to_str().unwrap();
     for (extra, format, bytes_per_px) in [(None, "rgb24", 3), (Some("yuyv"), "yuyv", 2)] {
         let mut args = vec!["--stripe", "0.50:0.75", "--passes", "2", d];
@@ -68,9 +74,7 @@ fn prints_the_design_fields_for_rgb_and_yuyv() {
 /// much memory that is.
 #[test]
 fn copies_multiply_the_frames_timed_not_the_files() {
-    let dir = tempfile::tempdir().unwrap();
-    frame(dir.path(), "a.png");
-    frame(dir.path(), "b.png");
+    let dir = two_frames();
     let d = dir.path().to_str().unwrap();
     let (code, out, err) = bench(&["--stripe", "0.50:0.75", "--passes", "2", "--copies", "3", d]);
     assert_eq!(code, 0, "{err}");
