@@ -42,8 +42,8 @@ pub struct BenchArgs {
     /// and time passes over all of them: with enough copies the frames no
     /// longer fit any cache and are read from DRAM, as a frame the camera
     /// just wrote by DMA is (on a Pi 4 the 85 floor-blocks photographs
-    /// already are; on a desktop with a large L3, `--copies 12` is about
-    /// 1 GB of 640x480 RGB24).
+    /// already are; on a desktop with a large L3, 12 copies of them are
+    /// 940 MB).
     #[arg(long, default_value_t = 1)]
     pub copies: u32,
     /// Image files or folders, all of one size.
