@@ -98,11 +98,12 @@ pub fn run(a: BenchArgs) -> Result<ExitCode> {
     let files_n = decoded.len();
     // Each copy its own allocation, after the originals: a pass reads every
     // copy once.
-    let originals = decoded.clone();
     for _ in 1..a.copies {
-        decoded.extend(originals.iter().cloned());
+        for i in 0..files_n {
+            let copy = decoded[i].clone();
+            decoded.push(copy);
+        }
     }
-    drop(originals);
     if a.copies > 1 {
         let bytes: usize = decoded.iter().map(|f| f.data.len()).sum();
         eprintln!(
