@@ -66,13 +66,10 @@ THR=()
 QEMU=(qemu-aarch64 -cpu cortex-a72 -L /usr/aarch64-linux-gnu)
 ARGS=("$W" "$H" "$FORMAT" "$SA" "$SB" "${FILES[@]}")
 
-count() { # K -> $TMP/counts.K
-  local fifo=$TMP/trace.$1
-  mkfifo "$fifo"
-  python3 benches/a72_model.py count "$fifo" "$TMP/counts.$1" &
-  local pid=$!
-  "${QEMU[@]}" -singlestep -d nochain,exec -D "$fifo" "$PROBE" "${THR[@]}" "$1" "${ARGS[@]}" >"$TMP/out.$1"
-  wait "$pid"
+# count_pcs, stripe_rows and row_bytes.
+. benches/trace_lib.sh
+count() { # K -> $TMP/counts.K, the probe's output in $TMP/out.K
+  count_pcs "$TMP/counts.$1" "$TMP/out.$1" "${QEMU[@]}" "$PROBE" "${THR[@]}" "$1" "${ARGS[@]}"
 }
 
 EMU=$("${QEMU[@]}" "$PROBE" "${THR[@]}" "$K" "${ARGS[@]}")
@@ -80,12 +77,10 @@ NATIVE=$(target/release/laserline-a72-probe "${THR[@]}" "$K" "${ARGS[@]}")
 [ "$EMU" = "$NATIVE" ] || { echo "a72_estimate: aarch64 result $EMU differs from x86-64 $NATIVE" >&2; exit 1; }
 count "$K"
 count $((2 * K))
+ROWS=$(stripe_rows "$H" "$SA" "$SB")
 [ "$(cat "$TMP/out.$K")" = "$NATIVE" ] || { echo "a72_estimate: checksum differs under tracing" >&2; exit 1; }
-# Stripe bytes per frame, as the kernel reads them.
-ROWS=$(python3 -c "h=$H; a=min(int($SA*h+0.5),h-1); b=max(min(int($SB*h+0.5),h),a+1); print(b-a)")
-BPR=$((W * 3)); [ "$FORMAT" = yuyv ] && BPR=$(((W + 1) / 2 * 4))
 python3 benches/a72_model.py --binary "$PROBE" --counts-k "$TMP/counts.$K" \
   --counts-2k "$TMP/counts.$((2 * K))" --k "$K" --frames "$FRAMES" \
-  --stripe-bytes $((ROWS * BPR)) --mca "$MCA" --ghz "${GHZ:-1.5}" \
+  --stripe-bytes $((ROWS * $(row_bytes "$W" "$FORMAT"))) --mca "$MCA" --ghz "${GHZ:-1.5}" \
   --ipc-rest "${IPC_REST:-0.5:1.2}" --dram-gbps "${DRAM_GBPS:-2:5}" |
   python3 -c "import json,sys; d=json.load(sys.stdin); d.update(size='$SIZE', format='$FORMAT', scene='$SCENE', raw_dir='${RAW_DIR:-}', plain=bool('${PLAIN:-}'), stripe=[$SA,$SB], stripe_rows=$ROWS, frames=$FRAMES, k=$K); print(json.dumps(d, indent=1))"

@@ -51,16 +51,14 @@ SEG=$(readelf -lW "$PROBE" | awk '$1 == "LOAD" && / R E / {print $3; exit}')
 BASE=$(printf '0x%x' $((START - SEG)))
 echo "model_check: probe loaded at $BASE" >&2
 
-count() { # K -> $TMP/counts.K
-  local fifo=$TMP/trace.$1
-  mkfifo "$fifo"
-  python3 benches/a72_model.py count "$fifo" "$TMP/counts.$1" &
-  local pid=$!
-  qemu-x86_64 -singlestep -d nochain,exec -D "$fifo" "$PROBE" "${OPT[@]}" "$1" "${ARGS[@]}" >"$TMP/out.$1"
-  wait "$pid"
+# count_pcs, stripe_rows and row_bytes, as benches/a72_estimate.sh uses them.
+. benches/trace_lib.sh
+count() { # K -> $TMP/counts.K, the probe's output in $TMP/out.K
+  count_pcs "$TMP/counts.$1" "$TMP/out.$1" qemu-x86_64 "$PROBE" "${OPT[@]}" "$1" "${ARGS[@]}"
 }
 count "$K"
 count $((2 * K))
+ROWS=$(stripe_rows "$H" "$SA" "$SB")
 NATIVE=$("$PROBE" "${OPT[@]}" "$K" "${ARGS[@]}")
 [ "$(cat "$TMP/out.$K")" = "$NATIVE" ] || { echo "model_check: checksum differs under qemu" >&2; exit 1; }
 
@@ -79,11 +77,9 @@ best() { # passes -> best wall µs of 9 runs
 }
 T1=$(best "$KT")
 T3=$(best $((3 * KT)))
-ROWS=$(python3 -c "h=$H; a=min(int($SA*h+0.5),h-1); b=max(min(int($SB*h+0.5),h),a+1); print(b-a)")
-BPR=$((W * 3)); [ "$FORMAT" = yuyv ] && BPR=$(((W + 1) / 2 * 4))
 python3 benches/a72_model.py --arch x86_64 --cpu "${MCA_CPU:-sapphirerapids}" --objdump objdump \
   --base "$BASE" --binary "$PROBE" --counts-k "$TMP/counts.$K" --counts-2k "$TMP/counts.$((2 * K))" \
-  --k "$K" --frames "$FRAMES" --stripe-bytes $((ROWS * BPR)) --mca "$MCA" --ghz "$GHZ" \
+  --k "$K" --frames "$FRAMES" --stripe-bytes $((ROWS * $(row_bytes "$W" "$FORMAT"))) --mca "$MCA" --ghz "$GHZ" \
   --ipc-rest "${IPC_REST:-0.5:1.2}" >"$TMP/model.json"
 cat "$TMP/model.json"
 python3 - "$TMP/model.json" "$T1" "$T3" "$KT" "$FRAMES" "$GHZ" <<'EOF'
