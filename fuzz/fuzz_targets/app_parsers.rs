@@ -22,7 +22,8 @@
 //! * 5 — a `--floor` file's text (`calibrate stripe`'s JSON) through
 //!   `Floor::parse`, then as the app applies it: the band (plain, or from
 //!   `--floor-tilt` and `--rig`), the rows it widens the stripe to, the
-//!   steering's prior and peaks (refusals are errors, not panics), and a
+//!   steering's prior and peaks (`Floor::band` and `Floor::set_on`, which
+//!   the app calls; refusals are errors naming the file), and a
 //!   frame judged against it: a blank frame stops, having no line;
 //! * 6 — a `--range` model's text (`calibrate range`'s JSON) through
 //!   `RangeArgs::parse`: an error starts with `--range` and the file; a
@@ -294,7 +295,7 @@ fn calibration_record(data: &[u8]) {
 
 fn floor_file(data: &[u8]) {
     use laserline::floor::Floor;
-    use laserline_kernel::decide::{Decision, PriorBand, Steering, SteeringParams};
+    use laserline_kernel::decide::{Decision, Steering, SteeringParams};
     // The first byte picks the band's flags.
     let Some((&flags, text)) = data.split_first() else {
         return;
@@ -328,8 +329,9 @@ fn floor_file(data: &[u8]) {
     let Ok(cfg) = d.config(width, height, PixelFormat::Rgb24, None) else {
         return; // a frame size the kernel refuses, for any floor
     };
-    let rows = &f.file.floor_rows;
-    let band = match d.floor_band(rows, cfg.width, cfg.height) {
+    // As the app applies it (`Pipeline::prepare`): the band and the rows
+    // it widens the stripe to, then the steering's prior and peaks.
+    let (band, need) = match f.band(&d, &cfg) {
         Ok(b) => b,
         Err(e) => {
             let m = e.to_string();
@@ -337,17 +339,14 @@ fn floor_file(data: &[u8]) {
             return;
         }
     };
-    let prior = |x: u16| rows.get(x as usize).copied().flatten();
-    let margin = PriorBand::MARGIN_FRACTION * cfg.height as f32;
-    if let Some(s) = band.floor_rows(cfg.width, cfg.height, prior, margin) {
+    if let Some(s) = need {
         assert!(s.start < s.end && s.end <= cfg.height, "{s:?}");
     }
     let mut steering = Steering::<4096>::new(SteeringParams::default());
-    if steering.set_prior(cfg.width, prior, band).is_err() {
+    if let Err(e) = f.set_on(&mut steering, &cfg, band) {
+        let m = e.to_string();
+        assert!(m.starts_with("--floor floor.json: "), "{m}");
         return;
-    }
-    if let Ok(Some(peaks)) = f.peaks_for(&cfg) {
-        let _ = steering.set_prior_peaks(cfg.width, |x| peaks.get(x as usize).copied().flatten());
     }
     // A blank frame has no line: whatever the floor, it stops.
     let Ok(mut det) = AppDetector::new(cfg) else {
@@ -364,7 +363,7 @@ fn floor_file(data: &[u8]) {
     // verdict's numbers are fractions.
     let mut frame = frame;
     for x in 0..cfg.width as usize {
-        if let Some(r) = prior(x as u16) {
+        if let Some(r) = f.row(x as u16) {
             let o = r as usize * stride + 3 * x;
             frame[o..o + 3].copy_from_slice(&[255, 40, 40]);
         }

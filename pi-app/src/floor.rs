@@ -3,8 +3,10 @@
 //! `null` per column; and, from it, `floor_peaks`, one peak score or `null`
 //! per column, with the `scores` they were measured in).
 
-use anyhow::{bail, Context, Result};
-use laserline_kernel::Config;
+use crate::options::DetectArgs;
+use anyhow::{anyhow, bail, Context, Result};
+use laserline_kernel::decide::{PriorBand, Steering};
+use laserline_kernel::{Config, Span};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -133,6 +135,52 @@ impl Floor {
         Ok(Some(p))
     }
 
+    /// The calibrated floor's row in column `x`, `None` where it has none.
+    pub fn row(&self, x: u16) -> Option<f32> {
+        self.file.floor_rows.get(x as usize).copied().flatten()
+    }
+
+    /// For frames `cfg` is for: the band a frame's floor may move within
+    /// (`--floor-band`, or `--floor-tilt` with `--rig`), and the rows
+    /// every floor line it allows can take, with their margin: the stripe
+    /// must hold them, or a tilt the band accepts moves the floor's line
+    /// out of view, where it reads as a hole (`None` when no column has a
+    /// row). An error for frames of another size or a band the options
+    /// cannot make.
+    pub fn band(&self, args: &DetectArgs, cfg: &Config) -> Result<(PriorBand, Option<Span>)> {
+        self.check_size(cfg.width as u32, cfg.height as u32)?;
+        let band = args.floor_band(&self.file.floor_rows, cfg.width, cfg.height)?;
+        let margin = PriorBand::MARGIN_FRACTION * cfg.height as f32;
+        let rows = band.floor_rows(cfg.width, cfg.height, |x| self.row(x), margin);
+        Ok((band, rows))
+    }
+
+    /// Gives `steering` the calibrated floor within `band`, and its peaks
+    /// when they were scored as `cfg` scores; `Ok(Some(note))` when they
+    /// were scored otherwise (for stderr: the steering then does not
+    /// compare brightness). Errors name the file.
+    pub fn set_on<const W: usize>(
+        &self,
+        steering: &mut Steering<W>,
+        cfg: &Config,
+        band: PriorBand,
+    ) -> Result<Option<String>> {
+        let named = |e: &dyn std::fmt::Display| anyhow!("--floor {}: {e}", self.path.display());
+        steering
+            .set_prior(cfg.width, |x| self.row(x), band)
+            .map_err(|e| named(&e))?;
+        match self.peaks_for(cfg) {
+            Ok(Some(peaks)) => {
+                steering
+                    .set_prior_peaks(cfg.width, |x| peaks.get(x as usize).copied().flatten())
+                    .map_err(|e| named(&e))?;
+                Ok(None)
+            }
+            Ok(None) => Ok(None),
+            Err(note) => Ok(Some(note)),
+        }
+    }
+
     /// Checks that the calibration is for frames of this size.
     pub fn check_size(&self, width: u32, height: u32) -> Result<()> {
         if (self.file.width, self.file.height) != (width, height) {
@@ -214,5 +262,54 @@ mod tests {
         assert!(e.contains("floor.json") && e.contains("channel red"), "{e}");
         let old = Floor::parse(p, r#"{"width":1,"height":10,"floor_rows":[5.0]}"#).unwrap();
         assert_eq!(old.peaks_for(&cfg).unwrap(), None);
+    }
+
+    /// What the app does with a floor file, for frames of its size: the
+    /// band, the rows a floor may take, and the steering's prior; a floor
+    /// for another size, too few known columns, and peaks scored otherwise
+    /// each say so, naming the file.
+    #[test]
+    fn band_and_prior_as_the_app_applies_them() {
+        let p = Path::new("floor.json");
+        let rows = vec!["30.0"; 64].join(",");
+        let f = Floor::parse(
+            p,
+            &format!(
+                r#"{{"width":64,"height":48,"floor_rows":[{rows}],"floor_peaks":[{}],
+                "scores":{{"channel":"red","smooth":1,"ridge":0}}}}"#,
+                vec!["90"; 64].join(",")
+            ),
+        )
+        .unwrap();
+        let args = crate::options::test_args(&["--floor-band", "0.1"]);
+        let cfg = Config::new(64, 48, laserline_kernel::PixelFormat::Rgb24);
+        let (band, need) = f.band(&args, &cfg).unwrap();
+        assert!(
+            (band.middle - 4.8).abs() < 1e-4 && (band.ends - 4.8).abs() < 1e-4,
+            "{band:?}"
+        );
+        // At the end columns 30 ± (4.8 + 4.8) rows (the middle's move and
+        // the ends' own), and the margin of 2 % of 48 either side:
+        // floor(19.44) ..= ceil(41.56) − 1.
+        assert_eq!(need, Some(Span::new(19, 42)));
+        let mut steering = Steering::<64>::new(Default::default());
+        // The app scores redness, smoothed: the peaks are not compared.
+        let note = f.set_on(&mut steering, &cfg, band).unwrap();
+        assert!(note.is_some_and(|n| n.contains("floor.json")));
+        assert_eq!(steering.prior_row(10), Some(30.0));
+        let other = Config::new(32, 48, laserline_kernel::PixelFormat::Rgb24);
+        let e = f.band(&args, &other).unwrap_err().to_string();
+        assert!(e.contains("floor.json") && e.contains("64x48"), "{e}");
+        let sparse =
+            Floor::parse(p, r#"{"width":3,"height":10,"floor_rows":[null,5.0,null]}"#).unwrap();
+        let e = sparse
+            .set_on(
+                &mut steering,
+                &Config::new(3, 10, laserline_kernel::PixelFormat::Rgb24),
+                band,
+            )
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("--floor floor.json: "), "{e}");
     }
 }

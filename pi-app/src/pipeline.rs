@@ -14,7 +14,7 @@ use crate::ranges::Ranger;
 use crate::report::{BlobJson, FrameLine, GapJson};
 use anyhow::{anyhow, bail, Context, Result};
 use laserline_kernel::band::BandFinder;
-use laserline_kernel::decide::{self, Decision, PriorBand, Steering, Verdict};
+use laserline_kernel::decide::{self, Decision, Steering, Verdict};
 use laserline_kernel::range::Ranging;
 use laserline_kernel::{Detector, PixelFormat, Span};
 use std::time::Instant;
@@ -197,12 +197,8 @@ impl Pipeline {
             // the line out of view, where it would read as a hole.
             let floor_band = match &self.floor {
                 Some(f) => {
-                    f.check_size(width, height)?;
-                    let rows = &f.file.floor_rows;
-                    let band = self.args.floor_band(rows, cfg.width, cfg.height)?;
-                    let margin = PriorBand::MARGIN_FRACTION * cfg.height as f32;
-                    let prior = |x: u16| rows.get(x as usize).copied().flatten();
-                    if let Some(need) = band.floor_rows(cfg.width, cfg.height, prior, margin) {
+                    let (band, need) = f.band(&self.args, &cfg)?;
+                    if let Some(need) = need {
                         let s = cfg.stripe;
                         if need.start < s.start || need.end > s.end {
                             cfg.stripe = Span::new(s.start.min(need.start), s.end.max(need.end));
@@ -229,25 +225,14 @@ impl Pipeline {
             }
             if self.size.is_none() {
                 if let (Some(f), Some(band)) = (&self.floor, floor_band) {
-                    let rows = &f.file.floor_rows;
                     if self.args.floor_tilt.is_some() {
                         eprintln!(
                             "laserline: --floor-tilt: the floor may move {:.1} rows in the middle, {:.1} at the ends",
                             band.middle, band.ends
                         );
                     }
-                    self.steering
-                        .set_prior(cfg.width, |x| rows.get(x as usize).copied().flatten(), band)
-                        .map_err(|e| anyhow!("--floor {}: {e}", f.path.display()))?;
-                    match f.peaks_for(&cfg) {
-                        Ok(Some(peaks)) => self
-                            .steering
-                            .set_prior_peaks(cfg.width, |x| {
-                                peaks.get(x as usize).copied().flatten()
-                            })
-                            .map_err(|e| anyhow!("--floor {}: {e}", f.path.display()))?,
-                        Ok(None) => {}
-                        Err(note) => eprintln!("laserline: {note}"),
+                    if let Some(note) = f.set_on(&mut self.steering, &cfg, band)? {
+                        eprintln!("laserline: {note}");
                     }
                 }
             }
