@@ -78,6 +78,29 @@ fi
 
 step "cargo test (unit, property, simulator, real photographs, end to end)"
 cargo test --workspace
+# The binaries the end-to-end tests above ran (the test build: dependencies
+# and kernel optimised, the app's own code with its debug assertions), for
+# the steps below: `laserline` for the oracle, aarch64-replay.sh and vm.sh,
+# `laserline-compare` for bench_smoke.sh. Building them again (a release
+# `laserline`, a `cargo run` of the benches alone) cost CI a second compile
+# of their dependencies, with other features: 111 s and 25 s of a cold run.
+# The oracle takes 15 s with this `laserline`, 7 s with a release one.
+test_bin() {
+  cargo test -q --workspace --no-run --message-format=json 2>/dev/null | python3 -c '
+import json, sys
+for line in sys.stdin:
+    m = json.loads(line)
+    t = m.get("target", {})
+    if m.get("reason") == "compiler-artifact" and t.get("name") == sys.argv[1] \
+            and "bin" in t.get("kind", []) and not m["profile"]["test"]:
+        print(m["executable"])' "$1"
+}
+LASERLINE_BIN=$(test_bin laserline)
+LASERLINE_COMPARE_BIN=$(test_bin laserline-compare)
+for b in "$LASERLINE_BIN" "$LASERLINE_COMPARE_BIN"; do
+  [ -x "$b" ] || { echo "ci/test.sh: cargo test built no binary ($b)" >&2; exit 1; }
+done
+export LASERLINE_BIN LASERLINE_COMPARE_BIN
 
 step "kernel for baseline x86-64 (SSE2 paths)"
 # The workspace builds for x86-64-v2 (.cargo/config.toml); RUSTFLAGS
@@ -89,9 +112,8 @@ step "kernel for baseline x86-64 (SSE2 paths)"
 RUSTFLAGS="-D warnings" CARGO_TARGET_DIR="$root/target/sse2" cargo test -q -p laserline-kernel --release --lib --tests
 
 step "OpenCV oracle"
-cargo build -q --release -p laserline
 if [ -f tests/opencv_compare.py ]; then
-  LASERLINE_BIN="$root/target/release/laserline" python3 tests/opencv_compare.py
+  python3 tests/opencv_compare.py
 fi
 
 for extra in ci/extra.d/*.sh; do

@@ -15,15 +15,17 @@
 #
 # The aarch64 build uses the unoptimised `aarch64-ci` profile (Cargo.toml):
 # a cold build takes one to two minutes instead of seven, and the results
-# must not depend on optimisation anyway. The native side is the release
-# build, which ci/test.sh has already built for the OpenCV oracle (a
-# separate native dev build cost CI 80 s), so the comparison also checks
-# that optimisation changes nothing. Under qemu an unoptimised JPEG
-# decode costs about half a second per 640x480 frame, hence six of them.
+# must not depend on optimisation anyway. The native side is an optimised
+# build, so the comparison also checks that optimisation changes nothing:
+# under ci/test.sh, the binary its end-to-end tests ran (LASERLINE_BIN:
+# kernel and dependencies optimised), which costs no build here; alone, the
+# release build. Under qemu an unoptimised JPEG decode costs about half a
+# second per 640x480 frame, hence six of them.
 #
 # Usage: ci/extra.d/aarch64-replay.sh [FRAMES_DIR_OR_FILES...]
 #   PROFILE=release ci/extra.d/aarch64-replay.sh    to compare optimised builds
 #   NATIVE_PROFILE=dev ...                          native side unoptimised
+#   LASERLINE_BIN=FILE ...                          this native binary, unbuilt
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 
@@ -79,10 +81,16 @@ PY
     fi
 fi
 
-echo "== building native ($NATIVE_PROFILE) and $TARGET ($PROFILE)" >&2
-cargo build --profile "$NATIVE_PROFILE" -p laserline
+if [ -n "${LASERLINE_BIN:-}" ]; then
+    NATIVE=$LASERLINE_BIN
+    echo "== native: $NATIVE; building $TARGET ($PROFILE)" >&2
+else
+    echo "== building native ($NATIVE_PROFILE) and $TARGET ($PROFILE)" >&2
+    cargo build --profile "$NATIVE_PROFILE" -p laserline
+    NATIVE=target/$(dir_of "$NATIVE_PROFILE")/laserline
+fi
+[ -x "$NATIVE" ] || { echo "aarch64-replay.sh: no native binary $NATIVE" >&2; exit 1; }
 cargo build --profile "$PROFILE" -p laserline --target "$TARGET"
-NATIVE=target/$(dir_of "$NATIVE_PROFILE")/laserline
 CROSS=target/$TARGET/$(dir_of "$PROFILE")/laserline
 # ELF e_machine (bytes 18-19) is 0xb7 for aarch64.
 [ "$(od -An -tx1 -j18 -N2 "$CROSS" | tr -d ' \n')" = b700 ] ||

@@ -6,5 +6,12 @@
 # outputs (benches/PERFORMANCE.md), never assertions.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-cargo run -q -p laserline-benches --bin laserline-compare -- \
-  --sizes 320x240,640x480 --frames 2 --passes 1
+# Under ci/test.sh, the binary its tests built (LASERLINE_COMPARE_BIN): a
+# `cargo run` of the benches alone resolves other features and compiles
+# their dependencies again.
+if [ -n "${LASERLINE_COMPARE_BIN:-}" ]; then
+  compare=("$LASERLINE_COMPARE_BIN")
+else
+  compare=(cargo run -q -p laserline-benches --bin laserline-compare --)
+fi
+"${compare[@]}" --sizes 320x240,640x480 --frames 2 --passes 1

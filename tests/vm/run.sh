@@ -102,10 +102,11 @@ BUSYBOX=$(busybox_static) || unavailable "no statically linked busybox (Debian p
 log "kernel $KVER, busybox $BUSYBOX"
 
 # --- 2. the programs ---------------------------------------------------------
-# The host's own release builds, dynamically linked: the initramfs gets the
-# shared libraries they need (section 4). `laserline` is the binary CI has
-# already built for the OpenCV oracle, so this costs nothing there; a
-# static build would recompile every dependency for a second target.
+# The host's own builds, dynamically linked: the initramfs gets the shared
+# libraries they need (section 4). Under CI, `laserline` is the binary
+# ci/test.sh's end-to-end tests already ran (LASERLINE_VM_LASERLINE, from
+# ci/extra.d/vm.sh), so this costs nothing there; alone, the release build.
+# A static build would recompile every dependency for a second target.
 cd "$ROOT"
 T_BUILD=$(date +%s)
 log "building vmprobe and laserline (release)"
