@@ -19,6 +19,10 @@
 #
 #   FUZZ_TOOLCHAIN=stable|nightly|<rustup toolchain>  force a toolchain
 #   FUZZ_SANITIZER=address|none|...   cargo fuzz -s (default address)
+#   FUZZ_JOBS=N   targets run at once (default: the number of cores; each
+#                 libFuzzer process uses one, so each target gets the same
+#                 time on a core as it would alone, and the run takes
+#                 SECONDS per core's share of the targets, not per target)
 #   FUZZ_SEED=N   libFuzzer's -seed (default 1). A fixed seed makes the run
 #                 a prefix of the same mutation sequence: a CI machine that
 #                 runs fewer executions than a clean local run cannot find
@@ -55,21 +59,32 @@ if ! "${cargo[@]}" fuzz build -s "$sanitizer" >"$scratch/build.log" 2>&1; then
     exit 2
 fi
 echo "smoke: built in $((SECONDS - start)) s" >&2
-failed=0
-printf '%-22s %10s %8s  %s\n' target executions exec/s result
-for t in $targets; do
+jobs=${FUZZ_JOBS:-$(nproc 2>/dev/null || echo 1)}
+# One target: its run's exit status goes to $scratch/$t.rc.
+fuzz_one() {
+    local t=$1
     mkdir -p "$scratch/$t" "corpus/$t"
-    log="$scratch/$t.log"
     # -rss_limit_mb: the kernel never allocates; the app's image decoding is
     # bounded at 512 MiB per frame. -timeout: one input takes microseconds,
     # so 30 s is a hang (the robot's watchdog would fire), not a slow machine.
     "${cargo[@]}" fuzz run -s "$sanitizer" "$t" "$scratch/$t" "corpus/$t" -- \
         -max_total_time="$secs" -timeout=30 -rss_limit_mb=2048 -seed="${FUZZ_SEED:-1}" \
-        -print_final_stats=1 >"$log" 2>&1
-    rc=$?
+        -print_final_stats=1 >"$scratch/$t.log" 2>&1
+    echo $? >"$scratch/$t.rc"
+}
+for t in $targets; do
+    while [ "$(jobs -rp | wc -l)" -ge "$jobs" ]; do wait -n; done
+    fuzz_one "$t" &
+done
+wait
+failed=0
+printf '%-22s %10s %8s  %s\n' target executions exec/s result
+for t in $targets; do
+    log="$scratch/$t.log"
+    rc=$(cat "$scratch/$t.rc" 2>/dev/null || echo "?")
     execs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' | tail -1)
     rate=$(grep -o 'stat::average_exec_per_sec: *[0-9]*' "$log" | grep -o '[0-9]*$' | tail -1)
-    if [ "$rc" -eq 0 ]; then
+    if [ "$rc" = 0 ]; then
         printf '%-22s %10s %8s  %s\n' "$t" "${execs:-?}" "${rate:-?}" clean
         continue
     fi
