@@ -12,8 +12,9 @@
 # (about 2 min of 2 cores) takes a fifth less.
 #
 # First the targets' own lints and format: the fuzz crate is a workspace
-# of its own, which the main `cargo clippy --workspace` does not reach.
+# of its own, which the main `cargo clippy --workspace` does not reach;
+# without libFuzzer's C++ (fuzz/Cargo.toml), which lints need not compile.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-(cd fuzz && cargo fmt --check && RUSTC_BOOTSTRAP=1 cargo clippy -q --bins -- -D warnings)
+(cd fuzz && cargo fmt --check && RUSTC_BOOTSTRAP=1 cargo clippy -q --bins --no-default-features -- -D warnings)
 FUZZ_SANITIZER=${FUZZ_SANITIZER:-none} exec bash fuzz/smoke.sh "${FUZZ_SECONDS:-20}"
