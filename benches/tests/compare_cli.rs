@@ -6,16 +6,14 @@
 
 use std::process::Command;
 
-fn compare(args: &[&str]) -> (i32, String, String) {
+/// The binary's exit code, stdout and stderr.
+fn compare(args: &[&str]) -> (Option<i32>, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_laserline-compare"))
         .args(args)
         .output()
         .expect("run laserline-compare");
-    (
-        out.status.code().expect("exit code"),
-        String::from_utf8(out.stdout).expect("utf-8"),
-        String::from_utf8(out.stderr).expect("utf-8"),
-    )
+    let text = |b: Vec<u8>| String::from_utf8_lossy(&b).into_owned();
+    (out.status.code(), text(out.stdout), text(out.stderr))
 }
 
 #[test]
@@ -33,7 +31,7 @@ fn one_json_row_per_format_and_scene_with_every_timing() {
         "--json",
         json.to_str().unwrap(),
     ]);
-    assert_eq!(code, 0, "stderr: {err}");
+    assert_eq!(code, Some(0), "stderr: {err}");
     // The Markdown table: a header, its rule, and four rows.
     let rows: Vec<&str> = out.lines().filter(|l| l.starts_with("| 96x64 |")).collect();
     assert_eq!(rows.len(), 4, "{out}");
@@ -91,7 +89,7 @@ fn a_bad_argument_is_named_and_exits_2() {
         (&["--bogus"][..], "--bogus"),
     ] {
         let (code, out, err) = compare(args);
-        assert_eq!(code, 2, "{args:?}: stdout {out} stderr {err}");
+        assert_eq!(code, Some(2), "{args:?}: stdout {out} stderr {err}");
         assert!(err.contains(named), "{args:?}: {err}");
         assert!(out.is_empty(), "{args:?}: {out}");
     }
