@@ -109,7 +109,11 @@ log "kernel $KVER, busybox $BUSYBOX"
 # A static build would recompile every dependency for a second target.
 cd "$ROOT"
 T_BUILD=$(date +%s)
-log "building vmprobe and laserline (release)"
+if [ -n "${LASERLINE_VM_LASERLINE:-}" ]; then
+    log "building vmprobe (release); laserline: $LASERLINE_VM_LASERLINE"
+else
+    log "building vmprobe and laserline (release)"
+fi
 timeout 900 cargo build --release --quiet \
     --manifest-path tests/vm/probe/Cargo.toml --target-dir "$ROOT/target" >&2 ||
     die "building tests/vm/probe failed"
