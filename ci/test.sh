@@ -66,10 +66,10 @@ step "clippy"
 cargo clippy --workspace --all-targets -- -D warnings
 
 step "no_std kernel builds"
-for t in thumbv7em-none-eabihf thumbv6m-none-eabi; do
-  cargo build -q -p laserline-kernel --target "$t"
-  cargo build -q -p laserline-kernel --target "$t" --features defmt
-done
+# Both targets in one cargo call, so that they build side by side.
+no_std=(--target thumbv7em-none-eabihf --target thumbv6m-none-eabi)
+cargo build -q -p laserline-kernel "${no_std[@]}"
+cargo build -q -p laserline-kernel "${no_std[@]}" --features defmt
 # thumbv6m has no std, so the builds above prove the kernel needs none;
 # alloc exists there, so look for it.
 if grep -rnE 'extern crate alloc|alloc::' kernel/src; then
