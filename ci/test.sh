@@ -78,13 +78,19 @@ fi
 
 step "cargo test (unit, property, simulator, real photographs, end to end)"
 cargo test --workspace
-# The binaries the end-to-end tests above ran (the test build: dependencies
-# and kernel optimised, the app's own code with its debug assertions), for
-# the steps below: `laserline` for the oracle, aarch64-replay.sh and vm.sh,
-# `laserline-compare` for bench_smoke.sh. Building them again (a release
-# `laserline`, a `cargo run` of the benches alone) cost CI a second compile
-# of their dependencies, with other features: 111 s and 25 s of a cold run.
-# The oracle takes 15 s with this `laserline`, 7 s with a release one.
+# The binaries the end-to-end tests above ran, for the steps below:
+# `laserline` for the oracle, aarch64-replay.sh and vm.sh,
+# `laserline-compare` for bench_smoke.sh. They are the test build: the
+# dependencies are optimised, the app's own code is not, and neither is
+# the kernel's detector, which is generic and so compiled in the app that
+# instantiates it; debug assertions and overflow checks are on. Building
+# them again (a release `laserline`, a `cargo run` of the benches alone)
+# cost CI a second compile of their dependencies, with other features:
+# 111 s and 25 s of a cold run. The oracle takes 15 s with this
+# `laserline`, 7 s with a release one. The optimised kernel is what the
+# simulator suites (the tests crate, optimised) and the kernel's own tests
+# (optimised, and at release in the next step, against the scalar
+# references) run.
 test_bin() {
   cargo test -q --workspace --no-run --message-format=json 2>/dev/null | python3 -c '
 import json, sys

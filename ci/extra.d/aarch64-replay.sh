@@ -15,12 +15,15 @@
 #
 # The aarch64 build uses the unoptimised `aarch64-ci` profile (Cargo.toml):
 # a cold build takes one to two minutes instead of seven, and the results
-# must not depend on optimisation anyway. The native side is an optimised
-# build, so the comparison also checks that optimisation changes nothing:
-# under ci/test.sh, the binary its end-to-end tests ran (LASERLINE_BIN:
-# kernel and dependencies optimised), which costs no build here; alone, the
-# release build. Under qemu an unoptimised JPEG decode costs about half a
-# second per 640x480 frame, hence six of them.
+# must not depend on optimisation anyway. The native side, alone, is the
+# release build, so the comparison also checks that optimisation changes
+# nothing. Under ci/test.sh it is the binary its end-to-end tests ran
+# (LASERLINE_BIN), which costs no build here; its detector is unoptimised
+# (generic, compiled in the app at the test build's opt-level 0), so there
+# this compares x86-64's paths with aarch64's, and optimisation is checked
+# by the kernel's own tests, optimised and at release, against the same
+# scalar references as the aarch64 ones. Under qemu an unoptimised JPEG
+# decode costs about half a second per 640x480 frame, hence six of them.
 #
 # Usage: ci/extra.d/aarch64-replay.sh [FRAMES_DIR_OR_FILES...]
 #   PROFILE=release ci/extra.d/aarch64-replay.sh    to compare optimised builds
