@@ -95,25 +95,7 @@ pub fn run(a: BenchArgs) -> Result<ExitCode> {
         }
         decoded.push(f);
     }
-    let files_n = decoded.len();
-    // Each copy its own allocation, after the originals: a pass reads every
-    // copy once.
-    for _ in 1..a.copies {
-        for i in 0..files_n {
-            let copy = decoded[i].clone();
-            decoded.push(copy);
-        }
-    }
-    if a.copies > 1 {
-        let bytes: usize = decoded.iter().map(|f| f.data.len()).sum();
-        eprintln!(
-            "laserline bench: {files_n} frames x {} copies, {:.0} MB of frames",
-            a.copies,
-            bytes as f64 / 1e6
-        );
-    }
-    let first = &decoded[0];
-    let key = (first.width, first.height, first.format);
+    let key = (decoded[0].width, decoded[0].height, decoded[0].format);
     for (f, p) in decoded.iter().zip(&files) {
         if (f.width, f.height, f.format) != key {
             bail!(
@@ -129,6 +111,20 @@ pub fn run(a: BenchArgs) -> Result<ExitCode> {
             );
         }
     }
+    let files_n = decoded.len();
+    // Each copy its own allocation, after the originals (checked above): a
+    // pass reads every copy once.
+    for _ in 1..a.copies {
+        decoded.extend_from_within(..files_n);
+    }
+    if a.copies > 1 {
+        let bytes: usize = decoded.iter().map(|f| f.data.len()).sum();
+        eprintln!(
+            "laserline bench: {files_n} frames x {} copies, {:.0} MB of frames",
+            a.copies,
+            bytes as f64 / 1e6
+        );
+    }
     let band = if a.detect.stripe_is_auto() {
         // As `replay` does: the band of the first frames.
         let mut search = BandSearch::new(&a.detect)?;
@@ -141,7 +137,7 @@ pub fn run(a: BenchArgs) -> Result<ExitCode> {
     };
     let cfg = a.detect.config(key.0, key.1, key.2, band.map(|b| b.1))?;
     let mut det = build(cfg).map_err(|e| anyhow::anyhow!("{}: {e}", files[0].display()))?;
-    let stride = first.stride();
+    let stride = decoded[0].stride();
     let (top, bottom) = (cfg.stripe.start as usize, cfg.stripe.end as usize);
     let stripes: Vec<&[u8]> = decoded
         .iter()
