@@ -1,14 +1,17 @@
 //! Per-stage benches on one 640x480 stripe (20 %): score, score+threshold
-//! (run extraction), labelling, line profile, decision, on a line frame and
+//! (run extraction), labelling, line profile, decision (the thesis's rule
+//! on the blobs, and the product's steering on the detector's line profile,
+//! without a calibrated floor), on a line frame and
 //! on the noise worst case, in RGB24 and YUYV.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use laserline_benches::{render, stripe_rows, Frame, Scene};
 use laserline_kernel::config::default_line_gap;
+use laserline_kernel::decide::{Steering, SteeringParams};
 use laserline_kernel::label::{AreaFilter, Connectivity, Labeler};
 use laserline_kernel::pixel::score_row;
 use laserline_kernel::runs::{extract, Run};
-use laserline_kernel::{decide, Channel, LineProfile, PixelFormat};
+use laserline_kernel::{decide, Channel, Config, Detector, LineProfile, PixelFormat, Span};
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -116,6 +119,21 @@ fn stages(c: &mut Criterion) {
                 let blobs = l.finish().to_vec();
                 g.bench_function(BenchmarkId::new("decide_thesis", sname), |b| {
                     b.iter(|| black_box(decide::thesis(black_box(&blobs), W as u16)))
+                });
+                // The product's steering on the same frame's line profile,
+                // found by the detector with its defaults, without a
+                // calibrated floor (the floor fit from the frame alone).
+                let mut cfg = Config::new(W as u16, H as u16, format);
+                cfg.stripe = Span::new(s.top as u16, s.bottom as u16);
+                let mut det: Box<Detector<W, 320, 640, 4096>> =
+                    Box::new(Detector::new(cfg).unwrap());
+                let summary = det
+                    .process_frame(&s.frame.data, s.frame.stride(), true)
+                    .unwrap();
+                let mut steering: Box<Steering<W>> =
+                    Box::new(Steering::new(SteeringParams::default()));
+                g.bench_function(BenchmarkId::new("decide_steering", sname), |b| {
+                    b.iter(|| black_box(steering.decide(det.profile(), &summary, &cfg).decision))
                 });
             }
         }
