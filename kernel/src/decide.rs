@@ -667,7 +667,21 @@ impl<const W: usize> Steering<W> {
             Some((pw, band)) if pw == width => Some((&self.prior[..w], band)),
             _ => None,
         };
-        let Some(fit) = fit_floor(&p, width, tol, max_sag, n_usable, &usable, prior) else {
+        // The fit's rows, relative to the calibrated floor when there is
+        // one; `floor` is its scratch until the fit is known.
+        for x in 0..w {
+            self.floor[x] = rows[x] - prior.map_or(0.0, |(t, _)| t[x]);
+        }
+        let rel_rows = &self.floor[..w];
+        let Some(fit) = fit_floor(
+            &p,
+            width,
+            tol,
+            max_sag,
+            n_usable,
+            rel_rows,
+            prior.map(|(_, b)| b),
+        ) else {
             self.floor[..w].fill(f32::NAN);
             return Verdict::stop(Reason::NoLine);
         };

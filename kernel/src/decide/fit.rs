@@ -46,40 +46,43 @@ fn ends_follow(width: u16, tol: f32, rel: &dyn Fn(u16) -> Option<f32>, line: &Fl
 /// needs to count.
 const PRIOR_SUPPORT: f32 = 0.03;
 
-/// Consensus fit of the floor. Without a prior it returns the floor line;
-/// with one (`prior`: the calibrated row per column and the band), the
-/// straight correction to add to it.
-#[allow(clippy::too_many_arguments)]
+/// Consensus fit of the floor. `rel_rows` holds each column's usable row
+/// (NaN where there is none), relative to the calibrated floor when there
+/// is a prior (`prior`: its band). Without a prior it returns the floor
+/// line; with one, the straight correction to add to the calibrated floor.
 pub(super) fn fit_floor(
     p: &SteeringParams,
     width: u16,
     tol: f32,
     max_sag: f32,
     n_usable: usize,
-    usable: &dyn Fn(u16) -> Option<f32>,
-    prior: Option<(&[f32], PriorBand)>,
+    rel_rows: &[f32],
+    prior: Option<PriorBand>,
 ) -> Option<FloorLine> {
-    // Rows relative to the prior (as they are without one); candidates and
-    // fits are of these, so without a prior the correction is the line.
-    let rel = |x: u16| -> Option<f32> {
-        let r = usable(x)?;
-        Some(prior.map_or(r, |(t, _)| r - t[x as usize]))
-    };
+    let rel_rows = &rel_rows[..rel_rows.len().min(width as usize)];
+    // Candidates and fits are of these rows, so without a prior the
+    // correction is the line.
+    let rel = |x: u16| -> Option<f32> { rel_rows.get(x as usize).copied().filter(|r| !r.is_nan()) };
     // Candidate lines through pairs of usable points a fixed fraction of
     // the width apart, at evenly spread positions: deterministic.
     const CANDIDATES: u16 = 48;
     let step = (width / CANDIDATES).max(1);
     let span = (width / 3).max(1);
+    // The points within `tol` of `line`: every candidate is counted, so
+    // this is the fit's inner loop, one pass over the row slice without a
+    // branch (a missing point is NaN, which no comparison admits), the
+    // column from an `i32` so that it vectorises.
     let count = |line: &FloorLine| -> usize {
-        (0..width)
-            .filter(|&x| rel(x).is_some_and(|r| libm::fabsf(r - line.row(x as f32)) <= tol))
-            .count()
+        (0i32..)
+            .zip(rel_rows)
+            .map(|(x, &r)| ((r - line.row(x as f32)).abs() <= tol) as u32)
+            .sum::<u32>() as usize
     };
     // With a prior, a correction moves the middle of the floor by at most
     // the band's `middle` (pitch) and either end by at most its `ends`
     // relative to the middle (roll).
     let band_ok = |corr: &FloorLine| -> bool {
-        prior.is_none_or(|(_, band)| {
+        prior.is_none_or(|band| {
             let w = width as f32 - 1.0;
             let m = corr.row(w / 2.0);
             libm::fabsf(m) <= band.middle
@@ -297,8 +300,8 @@ pub(super) fn fit_floor(
     let (_, line) = pick?;
     // Straight consensus, then a bounded bow for lens distortion: first on
     // a wider band (the bow moves the ends), then on the tolerance.
-    let once = refine(line, width, 2.0 * tol, max_sag, usable);
-    Some(refine(once, width, tol, max_sag, usable))
+    let once = refine(line, width, 2.0 * tol, max_sag, &rel);
+    Some(refine(once, width, tol, max_sag, &rel))
 }
 
 /// Least squares of a straight line on the inliers of `line` (within `tol`
