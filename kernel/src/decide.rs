@@ -1638,6 +1638,36 @@ mod tests {
         (st, r)
     }
 
+    /// `f` mirrored left to right.
+    fn mirrored(f: &[u8]) -> std::vec::Vec<u8> {
+        f.chunks(W)
+            .flat_map(|row| row.iter().rev().copied())
+            .collect()
+    }
+
+    #[test]
+    fn a_box_across_the_corridor_with_short_floor_either_side_is_an_obstacle() {
+        // Without a calibration. A tilted floor (row 30 + x/10) seen in two
+        // stretches of 62 columns, each under a third of the 200, either
+        // side of a box face nearer (row 24) across the corridor. Lines
+        // through points a third of the width apart joined the face to
+        // itself or to the floor, never the floor to itself: the floor was
+        // a steep line from the face down to the left-hand stretch, that
+        // stretch an obstacle, the right-hand one a hole and a third of
+        // the face floor.
+        let f = peaked(|x| {
+            Some(match x {
+                62..138 => (24, 110),
+                _ => (30 + x / 10, 110),
+            })
+        });
+        for f in [f.clone(), mirrored(&f)] {
+            let v = raw_verdict(&f, &mut Steering::new(SteeringParams::default()));
+            assert_eq!(spans(&v), [(62, 138, GapKind::Obstacle)], "{v:?}");
+            assert_ne!(v.decision, Decision::Forward, "{v:?}");
+        }
+    }
+
     #[test]
     fn the_floor_beside_a_wide_box_is_the_farther_line_with_most_floor_of_its_own() {
         // Calibrated at row 30 (band 8). Pitched, the floor is at row 27;

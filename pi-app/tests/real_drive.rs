@@ -219,6 +219,103 @@ fn a_stripe_that_misses_the_line_is_named() {
     assert!(err.contains("widened to"), "{err}");
 }
 
+/// `replay ARGS DIR`, the JSON line of each frame.
+fn replay_json(args: &[&str], dir: &Path) -> Vec<serde_json::Value> {
+    let out = Command::new(env!("CARGO_BIN_EXE_laserline"))
+        .args(["replay", "--quiet"])
+        .args(args)
+        .arg(dir)
+        .output()
+        .expect("run laserline");
+    assert!(
+        out.status.success(),
+        "replay {}: {}",
+        dir.display(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
+}
+
+/// Every frame of the drive mirrored left to right (written to a
+/// temporary folder, never kept) must get the mirrored verdict: the other
+/// turn, the gaps at the mirrored columns, the same coverage, threshold
+/// and stripe. Nothing in the physics prefers a side. The floor's
+/// candidate lines were drawn from the left only, and a frame with the
+/// floor in two short stretches either side of a block (img0048) found
+/// a steep line through the block in one orientation and the floor in
+/// the other.
+#[test]
+fn a_mirrored_drive_gets_mirrored_verdicts() {
+    let src = shared().join("data/real/floor-blocks");
+    let dir = tempfile::tempdir().unwrap();
+    let mut names: Vec<PathBuf> = std::fs::read_dir(&src)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "jpg"))
+        .collect();
+    names.sort();
+    for p in &names {
+        let img = image::open(p).unwrap().to_rgb8();
+        let m = image::imageops::flip_horizontal(&img);
+        let stem = p.file_stem().unwrap().to_str().unwrap();
+        m.save(dir.path().join(format!("{stem}.png"))).unwrap();
+    }
+    let args = ["--stripe", "auto"];
+    let a = replay_json(&args, &src);
+    let b = replay_json(&args, dir.path());
+    assert_eq!(a.len(), 85);
+    assert_eq!(b.len(), 85);
+    let mut misses = Vec::new();
+    for (x, y) in a.iter().zip(&b) {
+        let w = 640;
+        let turn = |d: &str| match d {
+            "left" => "right".to_string(),
+            "right" => "left".to_string(),
+            d => d.to_string(),
+        };
+        let gaps = |v: &serde_json::Value, mirror: bool| -> Vec<(i64, i64, String)> {
+            let mut g: Vec<_> = v["gaps"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|g| {
+                    let (l, r) = (g["left"].as_i64().unwrap(), g["right"].as_i64().unwrap());
+                    let (l, r) = if mirror { (w - r, w - l) } else { (l, r) };
+                    (l, r, g["kind"].as_str().unwrap().to_string())
+                })
+                .collect();
+            g.sort();
+            g
+        };
+        let same = turn(x["decision"].as_str().unwrap()) == y["decision"].as_str().unwrap()
+            && gaps(x, true) == gaps(y, false)
+            && x["threshold"] == y["threshold"]
+            && x["stripe"] == y["stripe"]
+            && (x["line_coverage"].as_f64().unwrap() - y["line_coverage"].as_f64().unwrap()).abs()
+                < 1e-6;
+        if !same {
+            misses.push(format!(
+                "{}: {} {:?} against mirrored {} {:?}",
+                x["frame"],
+                x["decision"],
+                gaps(x, true),
+                y["decision"],
+                gaps(y, false)
+            ));
+        }
+    }
+    assert!(
+        misses.is_empty(),
+        "{args:?}: {} frames not mirrored:\n{}",
+        misses.len(),
+        misses.join("\n")
+    );
+}
+
 /// `replay --stripe auto` on one file: (decision, stripe rows).
 fn replay_one(path: &Path) -> (String, [f64; 2]) {
     let out = Command::new(env!("CARGO_BIN_EXE_laserline"))

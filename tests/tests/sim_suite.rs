@@ -38,7 +38,8 @@
 //! in noise, decals that hide it or red things that outshine it. Seed 1 is
 //! the seed the rule was developed on; other seeds score worse (see the
 //! accuracy binary with `--seed`), which is why the other floors have
-//! margin.
+//! margin. On each frame alone only a ceiling on false forwards is
+//! asserted (`MAX_ALONE_FALSE_FORWARD`), besides beating the thesis.
 //!
 //! `cargo test -p laserline-tests --test sim_suite -- --nocapture` prints the
 //! table; `cargo run --release -p laserline-tests --bin accuracy --
@@ -59,6 +60,13 @@ const MAX_FALSE_FORWARD: f64 = 0.01;
 const MAX_FALSE_TURN: f64 = 0.03;
 const MIN_DIRECTION: f64 = 0.95;
 const MIN_STOP: f64 = 0.90;
+
+/// A regression ceiling for the product on each frame alone (no
+/// calibration), where one frame cannot tell a wall or a box wider than
+/// the view from the floor: false forwards on this seed, 36 of 306 since
+/// the floor fit without a prior takes lines through points a sixth, a
+/// third and two thirds of the width apart from either end (39 before).
+const MAX_ALONE_FALSE_FORWARD: u32 = 36;
 
 fn line(name: &str, t: &Tally) -> String {
     format!(
@@ -157,6 +165,12 @@ fn simulated_scenes_accuracy() {
         failures.push(format!(
             "calibrated stop (where neither side is clearly freer) below {:.0}%",
             100.0 * MIN_STOP
+        ));
+    }
+    if total.ours.false_forward > MAX_ALONE_FALSE_FORWARD {
+        failures.push(format!(
+            "each frame alone: {} false forwards, more than {MAX_ALONE_FALSE_FORWARD}",
+            total.ours.false_forward
         ));
     }
     // Better than the thesis on every count, calibrated or not.

@@ -42,6 +42,10 @@ fn ends_follow(width: u16, tol: f32, rel: &dyn Fn(u16) -> Option<f32>, line: &Fl
     follows(slope(0..cut)) && follows(slope(cut..width))
 }
 
+/// Without a prior, candidate lines pass through pairs of points these
+/// fractions of the width apart (numerator, denominator).
+const NO_PRIOR_SPANS: [(u32, u32); 3] = [(1, 6), (1, 3), (2, 3)];
+
 /// With a prior, the support (fraction of the width) a candidate floor line
 /// needs to count.
 const PRIOR_SUPPORT: f32 = 0.03;
@@ -90,7 +94,10 @@ pub(super) fn fit_floor(
                 && libm::fabsf(corr.row(w) - m) <= band.ends
         })
     };
-    let mut cands: heapless::Vec<(usize, FloorLine), { CANDIDATES as usize * 3 + 1 }> =
+    // With a prior: two pairs and one pitch line per sample position, and
+    // the calibrated floor itself. Without one: six pairs per position
+    // ([`NO_PRIOR_SPANS`], from either end).
+    let mut cands: heapless::Vec<(usize, FloorLine), { CANDIDATES as usize * 6 + 1 }> =
         heapless::Vec::new();
     // With a prior: lines through pairs two thirds of the width apart, so
     // that the floor on both sides of a box a third of the view or wider is
@@ -122,8 +129,48 @@ pub(super) fn fit_floor(
         let b = (rb - ra) / (xb as f32 - xa as f32);
         (xa != xb && libm::fabsf(b) <= 0.35).then(|| FloorLine::straight(ra - b * xa as f32, b))
     };
+    if prior.is_none() {
+        // Without a prior: pairs at a sixth, a third and two thirds of the
+        // width, so that the floor seen in two stretches on either side of
+        // something in the middle is a candidate whatever the stretches'
+        // lengths (a real photograph's floor in two stretches of 200
+        // columns at 640, either side of a block, 248 apart, had none at a
+        // third alone). Sampled from the left and, mirrored, from the
+        // right (the last point of each window), so that a mirrored frame
+        // has the mirrored candidates and the same floor.
+        let step = width.div_ceil(CANDIDATES).max(1);
+        let last = |lo: u16, hi: u16| {
+            (lo..hi.min(width))
+                .rev()
+                .find_map(|x| rel(x).map(|r| (x, r)))
+        };
+        let first = |lo: u16, hi: u16| (lo..hi.min(width)).find_map(|x| rel(x).map(|r| (x, r)));
+        for k in 0..CANDIDATES {
+            let lo = k * step;
+            if lo >= width {
+                break;
+            }
+            let hi = (lo + step).min(width);
+            for (num, den) in NO_PRIOR_SPANS {
+                let s = ((width as u32 * num / den) as u16).max(1);
+                let pair = first(lo, hi).zip(first(lo.saturating_add(s), hi.saturating_add(s)));
+                if let Some(line) = pair.and_then(|(a, b)| through(a, b)) {
+                    consider(line, false);
+                }
+                // The mirror of that pair: the windows counted from the
+                // right, the last point of each.
+                let (mlo, mhi) = (width - hi, width - lo);
+                if mhi > s {
+                    let pair = last(mlo, mhi).zip(last(mlo.saturating_sub(s), mhi - s));
+                    if let Some(line) = pair.and_then(|(a, b)| through(a, b)) {
+                        consider(line, false);
+                    }
+                }
+            }
+        }
+    }
     let mut x0 = 0u16;
-    while x0 < width {
+    while prior.is_some() && x0 < width {
         let Some(a) = find(x0) else {
             x0 += step;
             continue;
@@ -279,22 +326,29 @@ pub(super) fn fit_floor(
         }
         return Some(line);
     }
-    let mut pick: Option<(usize, FloorLine)> = None;
-    for &(n, line) in cands.iter() {
-        if n < good {
-            continue;
+    // The farthest line with that support is the floor's depth (a box
+    // stands nearer than the floor beyond it); of the lines at that depth,
+    // the best supported, then the least tilted. No order of the
+    // candidates matters, so a mirrored frame picks the mirrored line.
+    let depth = |l: &FloorLine| {
+        let r = l.row(mid);
+        if p.nearer_is_up {
+            r
+        } else {
+            -r
         }
+    };
+    let candidates = || cands.iter().filter(|(n, _)| *n >= good);
+    let deepest = candidates()
+        .map(|(_, l)| depth(l))
+        .fold(f32::NEG_INFINITY, f32::max);
+    let mut pick: Option<(usize, FloorLine)> = None;
+    for &(n, line) in candidates().filter(|(_, l)| depth(l) >= deepest - tol) {
         pick = match pick {
-            None => Some((n, line)),
-            Some((pn, pl)) => {
-                // Clearly farther wins; at the same depth, more support wins.
-                let same_depth = libm::fabsf(line.row(mid) - pl.row(mid)) <= tol;
-                if farther(&line, &pl) || (same_depth && n > pn) {
-                    Some((n, line))
-                } else {
-                    Some((pn, pl))
-                }
+            Some((pn, pl)) if pn > n || (pn == n && libm::fabsf(pl.b) <= libm::fabsf(line.b)) => {
+                Some((pn, pl))
             }
+            _ => Some((n, line)),
         };
     }
     let (_, line) = pick?;
@@ -484,4 +538,51 @@ fn solve3(m: [[f64; 3]; 3], v: [f64; 3]) -> Option<[f64; 3]> {
         *o = det(mk) / d;
     }
     Some(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    extern crate std;
+
+    /// The line points of a real photograph, as lines (the drive's
+    /// img0048, 640×480, `--stripe auto`): the floor in two stretches of
+    /// about 200 columns, tilted and bowed by the lens (rows 251.5 to 265
+    /// and 274.9 to 278), either side of a block's face 15 rows nearer (up)
+    /// in the middle.
+    fn img0048(x: u16) -> Option<f32> {
+        let x = x as f32;
+        match x as u16 {
+            0..206 | 448..640 => Some(251.5 + 0.078 * x - 5.8e-5 * x * x),
+            288..372 => Some(246.8 + 0.055 * (x - 288.0)),
+            _ => None,
+        }
+    }
+
+    #[test]
+    fn the_floor_in_two_short_stretches_is_found_from_either_side() {
+        // Without a prior. Lines through points a third of the width apart
+        // joined the face to one stretch or the other, never the stretches
+        // to each other (248 columns or more apart): the floor was a steep
+        // line through the face and the right-hand stretch, and the same
+        // frame mirrored found another.
+        let p = SteeringParams::default();
+        let (w, tol, sag) = (640u16, 3.36, 480.0 * p.max_bow);
+        let rows: std::vec::Vec<f32> = (0..w).map(|x| img0048(x).unwrap_or(f32::NAN)).collect();
+        let n = rows.iter().filter(|r| !r.is_nan()).count();
+        let mirrored: std::vec::Vec<f32> = rows.iter().rev().copied().collect();
+        let fit = fit_floor(&p, w, tol, sag, n, &rows, None).unwrap();
+        let m = fit_floor(&p, w, tol, sag, n, &mirrored, None).unwrap();
+        for x in [0u16, 100, 205, 448, 540, 639] {
+            let r = img0048(x).unwrap();
+            assert!(libm::fabsf(fit.row(x as f32) - r) <= tol, "{x}: {fit:?}");
+            let mr = m.row((w - 1 - x) as f32);
+            assert!(
+                libm::fabsf(mr - fit.row(x as f32)) < 0.01,
+                "{x}: {fit:?} {m:?}"
+            );
+        }
+        // The face is nearer than that floor: not floor.
+        assert!(fit.row(330.0) - img0048(330).unwrap() > tol, "{fit:?}");
+    }
 }
