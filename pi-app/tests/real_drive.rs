@@ -45,11 +45,15 @@ fn expected(n: u32) -> Option<bool> {
 
 /// Runs replay and returns (frame number, decision) per line.
 fn replay(args: &[&str]) -> Vec<(u32, String)> {
-    let dir = shared().join("data/real/floor-blocks");
+    replay_in(&shared().join("data/real/floor-blocks"), args)
+}
+
+/// As [`replay`], on the frames in `dir` (named as the drive's).
+fn replay_in(dir: &Path, args: &[&str]) -> Vec<(u32, String)> {
     let out = Command::new(env!("CARGO_BIN_EXE_laserline"))
         .arg("replay")
         .args(args)
-        .arg(&dir)
+        .arg(dir)
         .output()
         .expect("run laserline");
     assert!(
@@ -72,9 +76,14 @@ fn replay(args: &[&str]) -> Vec<(u32, String)> {
 }
 
 fn check(args: &[&str]) {
+    check_in(&shared().join("data/real/floor-blocks"), args)
+}
+
+/// As [`check`], on the frames in `dir`.
+fn check_in(dir: &Path, args: &[&str]) {
     let mut misses = Vec::new();
     let mut unjudged = Vec::new();
-    for (n, d) in replay(args) {
+    for (n, d) in replay_in(dir, args) {
         match expected(n) {
             Some(true) if d != "forward" => {
                 misses.push(format!("img{n:04}: {d}, expected forward"))
@@ -89,10 +98,108 @@ fn check(args: &[&str]) {
     eprintln!("{args:?}: not judged: {}", unjudged.join(" "));
     assert!(
         misses.is_empty(),
-        "{args:?}: {} misses:\n{}",
+        "{} {args:?}: {} misses:\n{}",
+        dir.display(),
         misses.len(),
         misses.join("\n")
     );
+}
+
+/// The drive's verdicts must not hang on its exact pixels: every
+/// photograph 0.7 and 1.3 times as bright (a camera's exposure from frame
+/// to frame), with sensor noise (uniform within ±8 levels), out of focus
+/// (a Gaussian blur of 0.8 pixels), recompressed at JPEG quality 50, and
+/// moved 8 rows down (a camera mounted a little lower), written to a
+/// temporary folder and never kept; with `--stripe auto` every judged
+/// frame keeps its label. Measured when written (with OpenCV's versions
+/// of the same changes, and with the band given by hand too): none
+/// changed a label, nor did a warmer white balance or 8 rows up.
+#[test]
+fn the_drive_keeps_its_verdicts_through_exposure_noise_blur_and_recompression() {
+    let src = shared().join("data/real/floor-blocks");
+    let mut names: Vec<PathBuf> = std::fs::read_dir(&src)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "jpg"))
+        .collect();
+    names.sort();
+    let frames: Vec<(String, image::RgbImage)> = names
+        .iter()
+        .map(|p| {
+            let stem = p.file_stem().unwrap().to_str().unwrap().to_string();
+            (stem, image::open(p).unwrap().to_rgb8())
+        })
+        .collect();
+    // Each change a table or a pass over the bytes: this test code is not
+    // optimised.
+    let scale = |k: f32| {
+        let table: Vec<u8> = (0..=255u16)
+            .map(|c| (c as f32 * k).round().min(255.0) as u8)
+            .collect();
+        move |img: &image::RgbImage| {
+            let mut o = img.clone();
+            for c in o.iter_mut() {
+                *c = table[*c as usize];
+            }
+            o
+        }
+    };
+    // Noise uniform within ±8 levels (a deviation of 4.6), from a fixed
+    // generator.
+    let noise = |img: &image::RgbImage| {
+        let mut o = img.clone();
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        for c in o.iter_mut() {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            let n = (state >> 60) as i16 - 8;
+            *c = (*c as i16 + n).clamp(0, 255) as u8;
+        }
+        o
+    };
+    // Out of focus. `DynamicImage::blur` is not generic, so it runs as
+    // the `image` crate was built (optimised), not as this test is.
+    let blur = |img: &image::RgbImage| {
+        image::DynamicImage::ImageRgb8(img.clone())
+            .blur(0.8)
+            .to_rgb8()
+    };
+    let down = |img: &image::RgbImage| {
+        let row = img.width() as usize * 3;
+        let b: &[u8] = img.as_raw();
+        let bytes = [&b[..8 * row], &b[..b.len() - 8 * row]].concat();
+        image::RgbImage::from_raw(img.width(), img.height(), bytes).unwrap()
+    };
+    type Change<'a> = Box<dyn Fn(&image::RgbImage) -> image::RgbImage + 'a>;
+    let changes: [(&str, Change); 5] = [
+        ("darker", Box::new(scale(0.7))),
+        ("brighter", Box::new(scale(1.3))),
+        ("noise", Box::new(noise)),
+        ("blur", Box::new(blur)),
+        ("down", Box::new(down)),
+    ];
+    for (name, change) in &changes {
+        let dir = tempfile::tempdir().unwrap();
+        for (stem, img) in &frames {
+            // PPM: nothing to compress, quick to write.
+            change(img)
+                .save(dir.path().join(format!("{stem}.ppm")))
+                .unwrap();
+        }
+        eprintln!("{name}");
+        check_in(dir.path(), &["--stripe", "auto"]);
+    }
+    // Recompressed.
+    eprintln!("JPEG quality 50");
+    let dir = tempfile::tempdir().unwrap();
+    for (stem, img) in &frames {
+        let file = std::fs::File::create(dir.path().join(format!("{stem}.jpg"))).unwrap();
+        image::codecs::jpeg::JpegEncoder::new_with_quality(std::io::BufWriter::new(file), 50)
+            .encode_image(img)
+            .unwrap();
+    }
+    check_in(dir.path(), &["--stripe", "auto"]);
 }
 
 #[test]
