@@ -122,7 +122,9 @@ pub(super) fn fit_floor(
             }
         }
     };
-    let find = |from: u16| (from..width.min(from + step)).find_map(|x| rel(x).map(|r| (x, r)));
+    let find = |from: u16| {
+        (from..width.min(from.saturating_add(step))).find_map(|x| rel(x).map(|r| (x, r)))
+    };
     // The line through two points, unless it is steeper than any floor
     // line a level camera sees.
     let through = |(xa, ra): (u16, f32), (xb, rb): (u16, f32)| {
@@ -150,7 +152,7 @@ pub(super) fn fit_floor(
             if lo >= width {
                 break;
             }
-            let hi = (lo + step).min(width);
+            let hi = lo.saturating_add(step).min(width);
             for (num, den) in NO_PRIOR_SPANS {
                 let s = ((width as u32 * num / den) as u16).max(1);
                 let pair = first(lo, hi).zip(first(lo.saturating_add(s), hi.saturating_add(s)));
@@ -172,7 +174,7 @@ pub(super) fn fit_floor(
     let mut x0 = 0u16;
     while prior.is_some() && x0 < width {
         let Some(a) = find(x0) else {
-            x0 += step;
+            x0 = x0.saturating_add(step);
             continue;
         };
         for dir in [1i32, -1] {
@@ -196,7 +198,7 @@ pub(super) fn fit_floor(
                 }
             }
         }
-        x0 += step;
+        x0 = x0.saturating_add(step);
     }
     if prior.is_some() {
         consider(FloorLine::straight(0.0, 0.0), false);
@@ -584,5 +586,18 @@ mod tests {
         }
         // The face is nearer than that floor: not floor.
         assert!(fit.row(330.0) - img0048(330).unwrap() > tol, "{fit:?}");
+    }
+
+    #[test]
+    fn the_widest_row_a_profile_can_hold_is_fitted_without_overflow() {
+        // 65535 columns: the sample windows' ends pass u16::MAX.
+        let p = SteeringParams::default();
+        let w = u16::MAX;
+        // Rows relative to a prior are its corrections: a few tenths.
+        for (base, prior) in [(100.0, None), (0.0, Some(PriorBand::uniform(8.0)))] {
+            let rows: std::vec::Vec<f32> = (0..w).map(|x| base + (x % 7) as f32 * 0.1).collect();
+            let fit = fit_floor(&p, w, 2.0, 10.0, w as usize, &rows, prior).unwrap();
+            assert!(libm::fabsf(fit.row(30000.0) - base - 0.3) < 1.0, "{fit:?}");
+        }
     }
 }
