@@ -50,22 +50,9 @@ fn replay(args: &[&str]) -> Vec<(u32, String)> {
 
 /// As [`replay`], on the frames in `dir` (named as the drive's).
 fn replay_in(dir: &Path, args: &[&str]) -> Vec<(u32, String)> {
-    let out = Command::new(env!("CARGO_BIN_EXE_laserline"))
-        .arg("replay")
-        .args(args)
-        .arg(dir)
-        .output()
-        .expect("run laserline");
-    assert!(
-        out.status.success(),
-        "replay failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8(out.stdout).unwrap();
-    let v: Vec<(u32, String)> = text
-        .lines()
-        .map(|l| {
-            let j: serde_json::Value = serde_json::from_str(l).unwrap();
+    let v: Vec<(u32, String)> = replay_json(args, dir)
+        .iter()
+        .map(|j| {
             let frame = j["frame"].as_str().unwrap();
             let n: u32 = frame[3..7].parse().unwrap();
             (n, j["decision"].as_str().unwrap().to_string())
@@ -117,12 +104,7 @@ fn check_in(dir: &Path, args: &[&str]) {
 #[test]
 fn the_drive_keeps_its_verdicts_through_exposure_noise_blur_and_recompression() {
     let src = shared().join("data/real/floor-blocks");
-    let mut names: Vec<PathBuf> = std::fs::read_dir(&src)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "jpg"))
-        .collect();
-    names.sort();
+    let names = drive_frames(&src);
     let frames: Vec<(String, image::RgbImage)> = names
         .iter()
         .map(|p| {
@@ -326,6 +308,17 @@ fn a_stripe_that_misses_the_line_is_named() {
     assert!(err.contains("widened to"), "{err}");
 }
 
+/// The drive's photographs, in order.
+fn drive_frames(src: &Path) -> Vec<PathBuf> {
+    let mut names: Vec<PathBuf> = std::fs::read_dir(src)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "jpg"))
+        .collect();
+    names.sort();
+    names
+}
+
 /// `replay ARGS DIR`, the JSON line of each frame.
 fn replay_json(args: &[&str], dir: &Path) -> Vec<serde_json::Value> {
     let out = Command::new(env!("CARGO_BIN_EXE_laserline"))
@@ -359,12 +352,7 @@ fn replay_json(args: &[&str], dir: &Path) -> Vec<serde_json::Value> {
 fn a_mirrored_drive_gets_mirrored_verdicts() {
     let src = shared().join("data/real/floor-blocks");
     let dir = tempfile::tempdir().unwrap();
-    let mut names: Vec<PathBuf> = std::fs::read_dir(&src)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "jpg"))
-        .collect();
-    names.sort();
+    let names = drive_frames(&src);
     for p in &names {
         let img = image::open(p).unwrap().to_rgb8();
         let m = image::imageops::flip_horizontal(&img);
