@@ -1,13 +1,13 @@
 //! Per-stage benches on one 640x480 stripe (20 %): score, score+threshold
 //! (run extraction), labelling, line profile, decision (the thesis's rule
 //! on the blobs, and the product's steering on the detector's line profile,
-//! without a calibrated floor), on a line frame and
+//! without and with a calibrated floor), on a line frame and
 //! on the noise worst case, in RGB24 and YUYV.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use laserline_benches::{render, stripe_rows, Frame, Scene};
 use laserline_kernel::config::default_line_gap;
-use laserline_kernel::decide::{Steering, SteeringParams};
+use laserline_kernel::decide::{PriorBand, Steering, SteeringParams};
 use laserline_kernel::label::{AreaFilter, Connectivity, Labeler};
 use laserline_kernel::pixel::score_row;
 use laserline_kernel::runs::{extract, Run};
@@ -133,6 +133,21 @@ fn stages(c: &mut Criterion) {
                 let mut steering: Box<Steering<W>> =
                     Box::new(Steering::new(SteeringParams::default()));
                 g.bench_function(BenchmarkId::new("decide_steering", sname), |b| {
+                    b.iter(|| black_box(steering.decide(det.profile(), &summary, &cfg).decision))
+                });
+                // With a calibrated floor: a straight line near the frame's
+                // own floor (row 0.8 of the height, where the line frame
+                // draws it), the band 4 % of the height, so that every
+                // frame goes through the prior's candidates instead.
+                let floor_row = 0.8 * H as f32;
+                steering
+                    .set_prior(
+                        W as u16,
+                        |_| Some(floor_row),
+                        PriorBand::uniform(0.04 * H as f32),
+                    )
+                    .unwrap();
+                g.bench_function(BenchmarkId::new("decide_steering_calibrated", sname), |b| {
                     b.iter(|| black_box(steering.decide(det.profile(), &summary, &cfg).decision))
                 });
             }
