@@ -122,9 +122,16 @@ pub(super) fn fit_floor(
             }
         }
     };
-    let find = |from: u16| {
-        (from..width.min(from.saturating_add(step))).find_map(|x| rel(x).map(|r| (x, r)))
+    // The first and the last usable point of the columns `lo..hi`.
+    let first = |lo: u16, hi: u16| (lo..hi.min(width)).find_map(|x| rel(x).map(|r| (x, r)));
+    let last = |lo: u16, hi: u16| {
+        (lo..hi.min(width))
+            .rev()
+            .find_map(|x| rel(x).map(|r| (x, r)))
     };
+    // With a prior: the first point of the window of `step` columns from
+    // `from`.
+    let find = |from: u16| first(from, from.saturating_add(step));
     // The line through two points, unless it is steeper than any floor
     // line a level camera sees.
     let through = |(xa, ra): (u16, f32), (xb, rb): (u16, f32)| {
@@ -141,12 +148,6 @@ pub(super) fn fit_floor(
         // right (the last point of each window), so that a mirrored frame
         // has the mirrored candidates and the same floor.
         let step = width.div_ceil(CANDIDATES).max(1);
-        let last = |lo: u16, hi: u16| {
-            (lo..hi.min(width))
-                .rev()
-                .find_map(|x| rel(x).map(|r| (x, r)))
-        };
-        let first = |lo: u16, hi: u16| (lo..hi.min(width)).find_map(|x| rel(x).map(|r| (x, r)));
         for k in 0..CANDIDATES {
             let lo = k * step;
             if lo >= width {
