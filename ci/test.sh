@@ -91,15 +91,18 @@ cargo test --workspace
 # simulator suites (the tests crate, optimised) and the kernel's own tests
 # (optimised, and at release in the next step, against the scalar
 # references) run.
+# One `cargo test --no-run` lists every artifact; each binary is picked
+# from that list.
+artifacts=$(cargo test -q --workspace --no-run --message-format=json 2>/dev/null)
 test_bin() {
-  cargo test -q --workspace --no-run --message-format=json 2>/dev/null | python3 -c '
+  python3 -c '
 import json, sys
 for line in sys.stdin:
     m = json.loads(line)
     t = m.get("target", {})
     if m.get("reason") == "compiler-artifact" and t.get("name") == sys.argv[1] \
             and "bin" in t.get("kind", []) and not m["profile"]["test"]:
-        print(m["executable"])' "$1"
+        print(m["executable"])' "$1" <<<"$artifacts"
 }
 LASERLINE_BIN=$(test_bin laserline)
 LASERLINE_COMPARE_BIN=$(test_bin laserline-compare)
