@@ -22,7 +22,9 @@
 # (0.5:1.2), DRAM_GBPS (2:5), KEEP=1 keeps the work folder, RAW_DIR=DIR
 # uses DIR/*.rgb or DIR/*.yuyv (headerless frames of WxH) instead of
 # simulated ones (the scene argument then only names the run), PLAIN=1
-# turns the kernel's smoothing and ridge scores off (default: on, as the app).
+# turns the kernel's smoothing and ridge scores off (default: on, as the app),
+# DECIDE=1 adds the steering decision after the kernel on every frame
+# (without a calibrated floor): the decision's cost is the difference.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SIZE=${1:-640x480}
@@ -63,6 +65,8 @@ THR=()
 [ "$SCENE" = noise ] && THR=(--threshold 60)
 # PLAIN=1: no smoothing or ridge scores (the work the peers do).
 [ -n "${PLAIN:-}" ] && THR+=(--plain)
+# DECIDE=1: the steering decision on each frame's line profile too.
+[ -n "${DECIDE:-}" ] && THR+=(--decide)
 QEMU=(qemu-aarch64 -cpu cortex-a72 -L /usr/aarch64-linux-gnu)
 ARGS=("$W" "$H" "$FORMAT" "$SA" "$SB" "${FILES[@]}")
 
@@ -83,4 +87,4 @@ python3 benches/a72_model.py --binary "$PROBE" --counts-k "$TMP/counts.$K" \
   --counts-2k "$TMP/counts.$((2 * K))" --k "$K" --frames "$FRAMES" \
   --stripe-bytes $((ROWS * $(row_bytes "$W" "$FORMAT"))) --mca "$MCA" --ghz "${GHZ:-1.5}" \
   --ipc-rest "${IPC_REST:-0.5:1.2}" --dram-gbps "${DRAM_GBPS:-2:5}" |
-  python3 -c "import json,sys; d=json.load(sys.stdin); d.update(size='$SIZE', format='$FORMAT', scene='$SCENE', raw_dir='${RAW_DIR:-}', plain=bool('${PLAIN:-}'), stripe=[$SA,$SB], stripe_rows=$ROWS, frames=$FRAMES, k=$K); print(json.dumps(d, indent=1))"
+  python3 -c "import json,sys; d=json.load(sys.stdin); d.update(size='$SIZE', format='$FORMAT', scene='$SCENE', raw_dir='${RAW_DIR:-}', plain=bool('${PLAIN:-}'), decide=bool('${DECIDE:-}'), stripe=[$SA,$SB], stripe_rows=$ROWS, frames=$FRAMES, k=$K); print(json.dumps(d, indent=1))"

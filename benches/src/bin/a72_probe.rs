@@ -4,15 +4,19 @@
 //! and 2K, so the difference of two counts is K kernel passes.
 //!
 //! ```text
-//! laserline-a72-probe [--threshold N] [--plain] K WIDTH HEIGHT rgb24|yuyv STRIPE_A STRIPE_B FILE...
+//! laserline-a72-probe [--threshold N] [--plain] [--decide] K WIDTH HEIGHT rgb24|yuyv STRIPE_A STRIPE_B FILE...
 //! ```
 //! The threshold is automatic unless `--threshold` fixes it (the noise worst
 //! case needs a fixed one: the automatic rule rises above the noise). The
 //! configuration is the kernel's default (smoothing and ridge scores on, as
-//! the app runs) unless `--plain` turns those filters off.
+//! the app runs) unless `--plain` turns those filters off. `--decide` adds
+//! the product's steering decision on each frame's line profile (without a
+//! calibrated floor, as `replay` without `--floor`), so that the difference
+//! of the two estimates is the decision's.
 //! Prints a checksum of the results so the work cannot be optimised away and
 //! so the native and emulated runs can be compared.
 
+use laserline_kernel::decide::{Steering, SteeringParams};
 use laserline_kernel::{Config, Detector, PixelFormat, Span, Threshold};
 use std::process::ExitCode;
 
@@ -22,6 +26,7 @@ fn run() -> Result<u64, String> {
     let mut a: Vec<String> = std::env::args().skip(1).collect();
     let mut threshold = Threshold::Auto;
     let mut plain = false;
+    let mut decide = false;
     loop {
         match a.first().map(String::as_str) {
             Some("--threshold") => {
@@ -34,6 +39,10 @@ fn run() -> Result<u64, String> {
             }
             Some("--plain") => {
                 plain = true;
+                a.remove(0);
+            }
+            Some("--decide") => {
+                decide = true;
                 a.remove(0);
             }
             _ => break,
@@ -79,6 +88,7 @@ fn run() -> Result<u64, String> {
     // Prime the automatic threshold (same for K and 2K).
     det.process_frame(&frames[0], format.row_bytes(w), true)
         .map_err(|e| e.to_string())?;
+    let mut steering: Box<Steering<2048>> = Box::new(Steering::new(SteeringParams::default()));
     let mut sum = 0u64;
     for _ in 0..k {
         for f in &frames {
@@ -88,6 +98,12 @@ fn run() -> Result<u64, String> {
             sum = sum
                 .wrapping_mul(31)
                 .wrapping_add(s.runs as u64 + s.blobs_kept as u64 * 7);
+            if decide {
+                let v = steering.decide(det.profile(), &s, &c);
+                sum = sum
+                    .wrapping_mul(31)
+                    .wrapping_add(v.decision as u64 + 5 * v.gaps.len() as u64);
+            }
         }
     }
     Ok(sum)
