@@ -346,7 +346,9 @@ enum Class {
 ///    floor on both sides of a wide box, rolled) compete only as such
 ///    others.
 /// 3. **Columns** are floor (within the tolerance of the floor line, or
-///    with the column's runner-up segment on it, at least half as bright),
+///    with the column's runner-up segment on it, at least half as bright,
+///    under a line that is not farther: past a drop's edge the laser
+///    lights the bottom and leaves a piece on the edge),
 ///    obstacle (nearer), hole (farther) or missing (a hole, never driven
 ///    into, unless step 4 finds a faint line there). A stretch of floor
 ///    columns that steps nearer than the floor line and back, by less than
@@ -714,7 +716,12 @@ impl<const W: usize> Steering<W> {
             };
             // Something brighter (a red tape, a reflection) may hide the
             // line: the runner-up on the floor, at least half as bright,
-            // is the line.
+            // is the line. Not under a thin line farther than the floor:
+            // that is the laser past a drop's edge, with the edge keeping
+            // a piece of the footprint on the floor; a thin red strip
+            // beyond the line looks the same in one column, and the gaps
+            // (step 4) keep it floor when the line goes on along the
+            // floor line under it.
             if c != Class::Floor {
                 if let Some(alt) = profile.second(x) {
                     let main = profile.at(x);
@@ -729,6 +736,7 @@ impl<const W: usize> Steering<W> {
                     // faint.
                     let thin = main_thick >= 2 * alt.thickness as u32 + THICK_MARGIN
                         && continues(profile, x, width, alt.row);
+                    let bright = bright && c != Class::Far;
                     if on_floor && (bright || thin) {
                         c = Class::Floor;
                     }
@@ -1308,6 +1316,42 @@ mod tests {
             Some((80, 120)),
             "{v:?}"
         );
+    }
+
+    #[test]
+    fn the_laser_past_a_drops_edge_is_a_hole_though_the_edge_still_shows() {
+        // The floor's line at row 40 (200). Over 80..120 the floor ends
+        // inside the sheet's footprint: most of the light falls past the
+        // edge onto the drop's bottom, farther (down, the laser above the
+        // camera: row 50, 250), and the edge keeps a fainter piece of the
+        // footprint's near part, `edge` (150: more than half as bright).
+        let drop = |far: usize, edge: usize| {
+            let mut f = peaked(|x| {
+                Some(if (80..120).contains(&x) {
+                    (edge, 150)
+                } else {
+                    (40, 200)
+                })
+            });
+            for x in 80..120 {
+                f[(far - 1) * W + x] = 187;
+                f[far * W + x] = 250;
+                f[(far + 1) * W + x] = 187;
+            }
+            f
+        };
+        let st = || Steering::new(SteeringParams::default());
+        // The piece two rows nearer than the floor line (the tolerance):
+        // a hole, not floor under a brighter stripe.
+        let v = raw_verdict(&drop(50, 38), &mut st());
+        assert!(v.corridor_blocked, "{v:?}");
+        assert_eq!(spans(&v), [(80, 120, GapKind::Hole)], "{v:?}");
+        // The line going on along the floor line under a thin red strip
+        // beyond it, or under one in front of it: floor.
+        for f in [drop(50, 40), drop(30, 40)] {
+            let v = raw_verdict(&f, &mut st());
+            assert_eq!(v.decision, Decision::Forward, "{v:?}");
+        }
     }
 
     #[test]
