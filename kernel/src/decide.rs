@@ -728,7 +728,7 @@ impl<const W: usize> Steering<W> {
                     let main_peak = main.map_or(0, |m| m.peak) as u32;
                     let main_thick = main.map_or(0, |m| m.thickness) as u32;
                     let on_floor = libm::fabsf(alt.row - fr) <= tol;
-                    let bright = 2 * alt.peak as u32 >= main_peak;
+                    let bright = c != Class::Far && 2 * alt.peak as u32 >= main_peak;
                     // A laser line is thin; a red decal or the lit edge of
                     // a red box above it is a thick band. Under a band at
                     // least twice as thick, a thin runner-up that continues
@@ -736,7 +736,6 @@ impl<const W: usize> Steering<W> {
                     // faint.
                     let thin = main_thick >= 2 * alt.thickness as u32 + THICK_MARGIN
                         && continues(profile, x, width, alt.row);
-                    let bright = bright && c != Class::Far;
                     if on_floor && (bright || thin) {
                         c = Class::Floor;
                     }
