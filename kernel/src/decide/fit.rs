@@ -76,23 +76,17 @@ pub(super) fn fit_floor(
     // this is the fit's inner loop, one pass over the row slice without a
     // branch (a missing point is NaN, which no comparison admits), the
     // column from an `i32` so that it vectorises.
-    // Every candidate is straight: `a + b·x` is the row `row` gives
-    // (`a + (b + 0·x)·x`, the same number but for the sign of a zero,
-    // which no distance sees), a multiply and an add fewer per column.
+    // Every candidate is straight (`through` and `FloorLine::straight`
+    // make them all): `a + b·x` is the row `row` gives (`a + (b + 0·x)·x`,
+    // the same number but for the sign of a zero, which no distance sees),
+    // a multiply and an add fewer per column.
     let count = |line: &FloorLine| -> usize {
-        let n: u32 = if line.c == 0.0 {
-            let (a, b) = (line.a, line.b);
-            (0i32..)
-                .zip(rel_rows)
-                .map(|(x, &r)| ((r - (a + b * x as f32)).abs() <= tol) as u32)
-                .sum()
-        } else {
-            (0i32..)
-                .zip(rel_rows)
-                .map(|(x, &r)| ((r - line.row(x as f32)).abs() <= tol) as u32)
-                .sum()
-        };
-        n as usize
+        debug_assert!(line.c == 0.0, "a candidate is straight");
+        let (a, b) = (line.a, line.b);
+        (0i32..)
+            .zip(rel_rows)
+            .map(|(x, &r)| ((r - (a + b * x as f32)).abs() <= tol) as u32)
+            .sum::<u32>() as usize
     };
     // With a prior, a correction moves the middle of the floor by at most
     // the band's `middle` (pitch) and either end by at most its `ends`
