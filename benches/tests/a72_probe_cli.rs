@@ -4,23 +4,31 @@
 //! steering decision too (its checksum folds in every decision).
 
 use std::path::PathBuf;
-use std::process::Command;
+use std::process::{Command, Output};
+
+/// The stdout of a run that must have succeeded (its stderr otherwise).
+fn succeeded(out: std::io::Result<Output>, what: &str) -> Vec<u8> {
+    let out = out.unwrap_or_else(|e| panic!("run {what}: {e}"));
+    assert!(
+        out.status.success(),
+        "{what}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out.stdout
+}
 
 /// Two raw 160x120 RGB24 line frames in a fresh folder.
 fn frames(name: &str) -> Vec<PathBuf> {
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
     let _ = std::fs::remove_dir_all(&dir);
-    let out = Command::new(env!("CARGO_BIN_EXE_laserline-frames"))
-        .args(["--out", dir.to_str().unwrap(), "--size", "160x120"])
-        .args([
-            "--count", "2", "--scene", "line", "--stripe", "0.7:0.9", "--raw",
-        ])
-        .output()
-        .expect("run laserline-frames");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    succeeded(
+        Command::new(env!("CARGO_BIN_EXE_laserline-frames"))
+            .args(["--out", dir.to_str().unwrap(), "--size", "160x120"])
+            .args([
+                "--count", "2", "--scene", "line", "--stripe", "0.7:0.9", "--raw",
+            ])
+            .output(),
+        "laserline-frames",
     );
     let mut v: Vec<PathBuf> = std::fs::read_dir(&dir)
         .unwrap()
@@ -34,18 +42,15 @@ fn frames(name: &str) -> Vec<PathBuf> {
 
 /// The probe's checksum for `flags`, K passes.
 fn probe(flags: &[&str], k: u32, files: &[PathBuf]) -> String {
-    let out = Command::new(env!("CARGO_BIN_EXE_laserline-a72-probe"))
-        .args(flags)
-        .args([&k.to_string(), "160", "120", "rgb24", "0.7", "0.9"])
-        .args(files)
-        .output()
-        .expect("run laserline-a72-probe");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    let out = succeeded(
+        Command::new(env!("CARGO_BIN_EXE_laserline-a72-probe"))
+            .args(flags)
+            .args([&k.to_string(), "160", "120", "rgb24", "0.7", "0.9"])
+            .args(files)
+            .output(),
+        "laserline-a72-probe",
     );
-    let s = String::from_utf8(out.stdout).unwrap().trim().to_string();
+    let s = String::from_utf8(out).unwrap().trim().to_string();
     assert!(s.parse::<u64>().is_ok(), "a checksum, got {s:?}");
     s
 }
