@@ -357,7 +357,11 @@ enum Class {
 ///    more than the tolerance whose line is at least twice as bright as the
 ///    calibration's is a surface square to the laser that the fit took for
 ///    a tilted floor: obstacle when nearer, hole when farther
-///    ([`SteeringParams::face_brightness`]).
+///    ([`SteeringParams::face_brightness`]). A stretch twice `min_gap`
+///    wide or wider whose columns have no segment, each column's peak
+///    above half the threshold and within the tolerance of the floor line,
+///    on a smooth course, is the floor's line under a threshold a brighter
+///    surface lifted ([`faint_runs`]).
 /// 4. **Gaps** are stretches of non-floor columns wider than `min_gap`.
 ///    A stretch is floor when the line goes on through it along the floor
 ///    line: at least three quarters of its columns show it, at a mean
@@ -785,6 +789,10 @@ impl<const W: usize> Steering<W> {
                 );
             }
         }
+        // A faint floor line beside something brighter: see
+        // [`faint_runs`].
+        let peak_row = |x: usize| profile.peak(x as u16).map_or(f32::NAN, |pk| pk.row as f32);
+        floor_cols += faint_runs(&mut self.class[..w], peak_row, FAINT_RUN * min_gap as usize);
         // 4. gaps, ignoring specks narrower than min_gap
         let mut gaps: heapless::Vec<Gap, MAX_GAPS> = heapless::Vec::new();
         let (mut blocked_cols, mut free_l, mut free_r) = (0u32, 0u32, 0u32);
@@ -960,6 +968,66 @@ const FAINT_SHARE: f32 = 0.75;
 /// floor, all truly floor, where 0.5 took 1340 and 33 of a hole's or an
 /// obstacle's.
 const FAINT_SPREAD: f32 = 0.4;
+
+/// A stretch of [`Class::Faint`] columns this many times the narrowest
+/// gap ([`SteeringParams::min_gap`]) wide is floor ([`faint_runs`]).
+const FAINT_RUN: usize = 2;
+
+/// The most a faint stretch's peak row moves from column to column, on
+/// average, for [`faint_runs`] to take it for a line (rows).
+const FAINT_STEP: f32 = 0.5;
+
+/// Marks as floor every stretch of at least `min_len` columns that are all
+/// [`Class::Faint`] (no laser segment, but each column's peak on the floor
+/// line above half the threshold) and whose peak row `row(x)` moves by at
+/// most [`FAINT_STEP`] rows from one column to the next on average. Returns
+/// how many columns it marked.
+///
+/// The automatic threshold sits half way up to the median column peak, so
+/// a surface that returns far more light than the floor (a white box face
+/// square to the laser, over more than half the width) lifts it above the
+/// floor's own line, which is then seen only as the columns' peaks. The
+/// gaps' faint rule (step 4) takes such a stretch for floor only when it is
+/// a gap of its own; beside the face it is part of the face's gap, and the
+/// side it is on counted no free floor. A box hides the floor line behind
+/// it; noise puts a column's peak within the tolerance of the floor line by
+/// chance, but not along a smooth course: a line's peak row steps by its
+/// slope (at most 0.35 rows a column for a floor line), peaks strewn over
+/// the tolerance (± 3.4 rows at 480) by about two rows.
+///
+/// Over seeds 1–6 (3600 scenes, 640×480): calibrated, direction 1191 →
+/// 1192 of 1260 (2/394, a white box over 170..567 in a lit room, the
+/// floor's line beside it at 33–48 under a threshold of 58: `stop`, now
+/// `left`); each frame alone 1098 → 1099; nothing else changed but a free
+/// scene that turned and now stops (3/411, each frame alone and YUYV).
+/// The real drive's verdicts and gaps are the same. Measured and
+/// dropped: the stretches without the smoothness test (the existing noise
+/// test fails), at once, twice and four times the narrowest gap: twice,
+/// direction 1191 → 1192 and stop right 871 → 872 calibrated; at once a
+/// false turn more; and with the gaps' mean distance from the floor line
+/// (0.4 tolerances) instead, which a floor tilted from the calibration
+/// fails: 1 scene of 10,800 decisions.
+fn faint_runs(class: &mut [Class], row: impl Fn(usize) -> f32, min_len: usize) -> usize {
+    let mut marked = 0;
+    let mut x = 0;
+    while x < class.len() {
+        let s = x;
+        let mut steps = 0.0;
+        while x < class.len() && class[x] == Class::Faint {
+            if x > s {
+                steps += libm::fabsf(row(x) - row(x - 1));
+            }
+            x += 1;
+        }
+        let n = x - s;
+        if n >= min_len.max(2) && steps <= FAINT_STEP * (n - 1) as f32 {
+            class[s..x].fill(Class::Floor);
+            marked += n;
+        }
+        x += (n == 0) as usize;
+    }
+    marked
+}
 
 /// Rows by which a band must exceed twice a runner-up's thickness for the
 /// runner-up to be the line under it (see [`continues`]).
@@ -1301,8 +1369,8 @@ mod tests {
         });
         let v = auto_verdict(&f, &mut st(true));
         assert!(v.corridor_blocked, "{v:?}");
-        // Beside a box (the line nearer over 110..120): the box's gap is
-        // not taken for floor, faint peaks or not (three quarters of it).
+        // Beside a box (the line nearer over 110..120): the faint line
+        // beside it is floor ([`faint_runs`]), the box is not.
         let f = peaked(|x| match x {
             80..110 => Some((40, 80)),
             110..120 => Some((20, 200)),
@@ -1310,11 +1378,53 @@ mod tests {
         });
         let v = auto_verdict(&f, &mut st(true));
         assert!(v.corridor_blocked, "{v:?}");
+        assert_eq!(spans(&v), [(110, 120, GapKind::Obstacle)], "{v:?}");
+        // A box's columns among faint ones, three quarters of the gap
+        // faint, in stretches too short for `faint_runs`: the gap is not
+        // taken for floor, faint peaks or not.
+        let f = peaked(|x| match x {
+            80..120 if x % 8 == 0 || x % 8 == 2 => Some((20, 200)),
+            80..120 => Some((40, 80)),
+            _ => Some((40, 200)),
+        });
+        let v = auto_verdict(&f, &mut st(true));
+        assert!(v.corridor_blocked, "{v:?}");
+        assert_eq!(spans(&v), [(80, 120, GapKind::Obstacle)], "{v:?}");
+    }
+
+    #[test]
+    fn a_faint_floor_line_beside_a_bright_face_is_the_free_side() {
+        // Calibrated at row 40. A white face square to the laser over
+        // 70..200, nearer (row 30), returns 200; the floor's line over
+        // 0..70 only 80. The face's columns are most of the width, so the
+        // automatic threshold (half way up to the median peak: 110) is
+        // above the floor's line, which shows only as each column's peak.
+        let f = peaked(|x| {
+            if x < 70 {
+                Some((40, 80))
+            } else {
+                Some((30, 200))
+            }
+        });
+        let mut st: Steering<W> = Steering::new(SteeringParams::default());
+        st.set_prior(W as u16, |_| Some(40.0), PriorBand::uniform(3.0))
+            .unwrap();
+        let v = auto_verdict(&f, &mut st);
+        // The left is free floor: turn there, not stop.
         assert_eq!(
-            v.gaps.first().map(|g| (g.left, g.right)),
-            Some((80, 120)),
+            (v.decision, v.reason),
+            (Decision::Left, Reason::Blocked),
             "{v:?}"
         );
+        assert_eq!(spans(&v), [(70, 200, GapKind::Obstacle)], "{v:?}");
+        // The same peaks spread across the tolerance, as noise is: no
+        // floor, and no side to turn to.
+        let f = peaked(|x| match x {
+            0..70 => Some((if x % 8 < 4 { 38 } else { 42 }, 80)),
+            _ => Some((30, 200)),
+        });
+        let v = auto_verdict(&f, &mut st);
+        assert_eq!(v.decision, Decision::Stop, "{v:?}");
     }
 
     #[test]
