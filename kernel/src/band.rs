@@ -9,8 +9,9 @@
 //! neighbouring sampled column peaks within three rows of it. A red box in
 //! ambient light is red over many rows and fails the first test; a noise
 //! spike fails the second. The rows of the kept peaks from all frames seen
-//! form a histogram; the band is its 2nd..98th percentile, widened by a
-//! margin for obstacles and holes.
+//! form a histogram; the band is its 2nd..98th percentile, leaving out
+//! peaks far from its quartiles (a red thing elsewhere in view:
+//! [`FENCE_IQR`]), widened by a margin for obstacles and holes.
 //!
 //! Both tests measure angles, not pixels, in frames larger than 640×480:
 //! the real drive's 85 frames scaled up to 1280×960 and 1640×1232 give
@@ -58,6 +59,31 @@ pub const fn column_step(width: u16) -> usize {
         2
     }
 }
+
+/// Peak rows farther from the quartiles of all of them than this many times
+/// the distance between the quartiles (and [`FENCE_MIN`]) are left out of
+/// the band ([`BandFinder::band`]): a red thing far from the line that
+/// passes both tests in a few columns of some frames, not the line. The
+/// real drive's line lies in rows 230–285, and a red thing at the top of
+/// its view (rows 0–20) passes in a few columns of a few frames. With the
+/// drive's colours cooler (red × 0.8, blue × 1.2), at a gamma of 0.7 or
+/// 1.6 times as bright, enough passed for the 2nd percentile to reach row
+/// 0: every frame's stripe held the upper image too (rows 0–310), the
+/// kernel took twice as long (397–497 µs a frame against about 200), and a
+/// line point at row 0 read as an obstacle. With the fences the stripes
+/// are rows 215–310, 178–310 and 217–309, and the drive's own 184–310
+/// (179–310 before), its verdicts and gaps the same. 3, 4 and 6 times
+/// (a rough numpy copy of the tests, every second frame) put the band's
+/// top within 12 rows of each other on the drive; 6 keeps the most of the
+/// line's own spread. The line on an obstacle lies within a few times the
+/// floor line's spread of it; a line beyond that (an obstacle against the
+/// lens) leaves the stripe and reads as a hole, which stops.
+pub const FENCE_IQR: f32 = 6.0;
+
+/// The least reach of the fences, as a fraction of the height: a single
+/// frame's flat line has quartiles a row or two apart, and the line on a
+/// box in it is tens of rows away.
+pub const FENCE_MIN: f32 = 0.1;
 
 /// Accumulates peak rows over frames of at most `W` columns and `H` rows.
 pub struct BandFinder<const W: usize, const H: usize> {
@@ -198,8 +224,9 @@ impl<const W: usize, const H: usize> BandFinder<W, H> {
         self.frames
     }
 
-    /// The band: 2nd..98th percentile of the peak rows, widened by
-    /// `margin` (fraction of the height) on both sides.
+    /// The band: 2nd..98th percentile of the peak rows within the fences
+    /// ([`FENCE_IQR`]), widened by `margin` (fraction of the height) on both
+    /// sides.
     pub fn band(&self, margin: f32) -> Result<Span, BandError> {
         let step = column_step(self.width) as u32;
         let sampled = (self.width as u32).div_ceil(step) * self.frames.max(1);
@@ -207,18 +234,30 @@ impl<const W: usize, const H: usize> BandFinder<W, H> {
             return Err(BandError::NoLine);
         }
         let h = self.height as usize;
-        let q = |f: f32| -> usize {
-            let want = libm::ceilf(f * self.columns as f32).max(1.0) as u32;
+        let rows = &self.rows[..h];
+        // The row at quantile `f` of the peaks in `rows[from..to]`.
+        let q = |f: f32, from: usize, to: usize| -> usize {
+            let n: u32 = rows[from..to].iter().sum();
+            let want = libm::ceilf(f * n as f32).max(1.0) as u32;
             let mut acc = 0u32;
-            for (i, &n) in self.rows[..h].iter().enumerate() {
-                acc += n;
+            for (i, &c) in rows.iter().enumerate().take(to).skip(from) {
+                acc += c;
                 if acc >= want {
                     return i;
                 }
             }
-            h - 1
+            to.saturating_sub(1)
         };
-        let (lo, hi) = (q(0.02), q(0.98));
+        // The fences: the quartiles moved out by FENCE_IQR times their
+        // distance, and by at least FENCE_MIN of the height.
+        let (q1, q3) = (q(0.25, 0, h), q(0.75, 0, h));
+        let reach = ((FENCE_IQR * (q3 - q1) as f32) as usize)
+            .max(libm::ceilf(FENCE_MIN * h as f32) as usize);
+        let (from, to) = (
+            q1.saturating_sub(reach),
+            q3.saturating_add(reach + 1).min(h),
+        );
+        let (lo, hi) = (q(0.02, from, to), q(0.98, from, to));
         let m = libm::ceilf(margin.max(0.0) * self.height as f32) as usize;
         let top = lo.saturating_sub(m);
         // An infinite margin saturates to the whole frame (no overflow).
@@ -289,6 +328,35 @@ mod tests {
         // Found by the frame_bytes fuzz target: `hi + 1 + m` overflowed.
         assert_eq!(b.band(f32::INFINITY).unwrap(), Span::new(0, H as u16));
         assert_eq!(b.band(f32::MAX).unwrap(), Span::new(0, H as u16));
+    }
+
+    /// A thin red thing far from the line, in a few columns of one frame
+    /// of four, passes both tests there; the band leaves it out, but keeps
+    /// the line where a box brought it nearer.
+    #[test]
+    fn a_red_thing_far_from_the_line_does_not_widen_the_band() {
+        const W: usize = 64;
+        const H: usize = 240;
+        let mut b: BandFinder<W, H> =
+            BandFinder::new(W as u16, H as u16, PixelFormat::Rgb24, Channel::Redness).unwrap();
+        for k in 0..4 {
+            let mut f = std::vec![10u8; W * H * 3];
+            for x in 0..W {
+                // The laser at row 150; in the last frame a box over the
+                // right 24 columns brings it 15 rows nearer.
+                let y = if k == 3 && x >= 40 { 135 } else { 150 };
+                put(&mut f, W, x, y, [220, 40, 40]);
+            }
+            if k == 0 {
+                for x in 0..12 {
+                    put(&mut f, W, x, 5, [250, 30, 30]); // a red strip, one row
+                }
+            }
+            b.add_frame(&f, W * 3).unwrap();
+        }
+        // Of 128 sampled peaks, 6 (4.7 %) at row 5: without the fences the
+        // 2nd percentile, the band then rows 5..151.
+        assert_eq!(b.band(0.0).unwrap(), Span::new(135, 151));
     }
 
     /// A 5 MP frame (1944 rows) sees the same line 14 rows thick: found,

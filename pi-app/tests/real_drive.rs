@@ -319,6 +319,70 @@ fn drive_frames(src: &Path) -> Vec<PathBuf> {
     names
 }
 
+/// A camera's colour balance and tone curve must not move `--stripe auto`
+/// off the line. A cooler white balance (red × 0.8, blue × 1.2) or a
+/// gamma of 0.7 lets a red thing far above the line (rows 0–20, the line
+/// at 230–285) pass the band finder's tests in a few columns of some
+/// frames; its 2nd percentile then took the stripe to row 0, every
+/// frame's stripe held the upper image as well, and the kernel took twice
+/// as long (397 and 497 µs a frame against 200). Now the band leaves out
+/// peaks far from the quartiles of all of them
+/// (`laserline_kernel::band::FENCE_IQR`): the stripe keeps to the line,
+/// and every judged frame keeps its label.
+#[test]
+fn the_auto_stripe_stays_on_the_line_through_white_balance_and_gamma() {
+    let src = shared().join("data/real/floor-blocks");
+    let frames: Vec<(String, image::RgbImage)> = drive_frames(&src)
+        .iter()
+        .map(|p| {
+            let stem = p.file_stem().unwrap().to_str().unwrap().to_string();
+            (stem, image::open(p).unwrap().to_rgb8())
+        })
+        .collect();
+    let gamma: Vec<u8> = (0..=255u16)
+        .map(|c| (255.0 * (c as f32 / 255.0).powf(0.7)).round() as u8)
+        .collect();
+    type Change<'a> = Box<dyn Fn(&mut image::Rgb<u8>) + 'a>;
+    let changes: [(&str, Change); 2] = [
+        (
+            "cooler",
+            Box::new(|p: &mut image::Rgb<u8>| {
+                p[0] = (p[0] as f32 * 0.8).round() as u8;
+                p[2] = (p[2] as f32 * 1.2).round().min(255.0) as u8;
+            }),
+        ),
+        (
+            "gamma 0.7",
+            Box::new(|p: &mut image::Rgb<u8>| {
+                for c in p.0.iter_mut() {
+                    *c = gamma[*c as usize];
+                }
+            }),
+        ),
+    ];
+    for (name, change) in &changes {
+        let dir = tempfile::tempdir().unwrap();
+        for (stem, img) in &frames {
+            let mut o = img.clone();
+            o.pixels_mut().for_each(change);
+            o.save(dir.path().join(format!("{stem}.ppm"))).unwrap();
+        }
+        let lines = replay_json(&["--stripe", "auto"], dir.path());
+        assert_eq!(lines.len(), 85, "{name}: one line per frame");
+        for j in &lines {
+            let top = j["stripe"][0].as_u64().unwrap();
+            assert!(
+                (150..230).contains(&top),
+                "{name}: {}: stripe {} does not keep to the line",
+                j["frame"],
+                j["stripe"]
+            );
+        }
+        eprintln!("{name}");
+        check_in(dir.path(), &["--stripe", "auto"]);
+    }
+}
+
 /// `replay ARGS DIR`, the JSON line of each frame.
 fn replay_json(args: &[&str], dir: &Path) -> Vec<serde_json::Value> {
     let out = Command::new(env!("CARGO_BIN_EXE_laserline"))
