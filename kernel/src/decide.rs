@@ -360,8 +360,8 @@ enum Class {
 ///    ([`SteeringParams::face_brightness`]). A stretch twice `min_gap`
 ///    wide or wider whose columns have no segment, each column's peak
 ///    above half the threshold and within the tolerance of the floor line,
-///    on a smooth course, is the floor's line under a threshold a brighter
-///    surface lifted ([`faint_runs`]).
+///    on a smooth course, is floor: the floor's own line, under a
+///    threshold that a brighter surface beside it lifted.
 /// 4. **Gaps** are stretches of non-floor columns wider than `min_gap`.
 ///    A stretch is floor when the line goes on through it along the floor
 ///    line: at least three quarters of its columns show it, at a mean
