@@ -1007,24 +1007,29 @@ const FAINT_STEP: f32 = 0.5;
 /// false turn more; and with the gaps' mean distance from the floor line
 /// (0.4 tolerances) instead, which a floor tilted from the calibration
 /// fails: 1 scene of 10,800 decisions.
+// Not inlined: in `judge` it changed the code of the loops around it, and
+// the decision on a 640×480 line frame cost 11,100 more x86-64 instructions
+// (callgrind, `laserline-a72-probe --decide`); out of line, 3,300 more.
+#[inline(never)]
 fn faint_runs(class: &mut [Class], row: impl Fn(usize) -> f32, min_len: usize) -> usize {
     let mut marked = 0;
     let mut x = 0;
-    while x < class.len() {
-        let s = x;
-        let mut steps = 0.0;
-        while x < class.len() && class[x] == Class::Faint {
-            if x > s {
-                steps += libm::fabsf(row(x) - row(x - 1));
+    // Most frames have no faint column: a search, not a walk column by
+    // column, and the steps only of a stretch long enough.
+    while let Some(i) = class[x..].iter().position(|&c| c == Class::Faint) {
+        let s = x + i;
+        let n = class[s..]
+            .iter()
+            .take_while(|&&c| c == Class::Faint)
+            .count();
+        x = s + n;
+        if n >= min_len.max(2) {
+            let steps: f32 = (s + 1..x).map(|c| libm::fabsf(row(c) - row(c - 1))).sum();
+            if steps <= FAINT_STEP * (n - 1) as f32 {
+                class[s..x].fill(Class::Floor);
+                marked += n;
             }
-            x += 1;
         }
-        let n = x - s;
-        if n >= min_len.max(2) && steps <= FAINT_STEP * (n - 1) as f32 {
-            class[s..x].fill(Class::Floor);
-            marked += n;
-        }
-        x += (n == 0) as usize;
     }
     marked
 }
