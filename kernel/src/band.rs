@@ -359,6 +359,53 @@ mod tests {
         assert_eq!(b.band(0.0).unwrap(), Span::new(135, 151));
     }
 
+    proptest::proptest! {
+        /// However far from the line a red strip lies, in up to a tenth
+        /// of the columns of one frame of `frames`, the band holds the
+        /// line's rows, and not the strip's when it is far from them: the
+        /// strip does not decide where the stripe is.
+        #[test]
+        fn a_band_holds_the_line_wherever_a_small_red_thing_is(
+            line in 8usize..110,
+            tilt in 0usize..4,
+            strip in 0usize..120,
+            from in 0usize..54,
+            len in 1usize..7,
+            frames in 1u32..4,
+        ) {
+            const W: usize = 64;
+            const H: usize = 120;
+            let mut b: BandFinder<W, H> =
+                BandFinder::new(W as u16, H as u16, PixelFormat::Rgb24, Channel::Redness)
+                    .unwrap();
+            let row = |x: usize| (line + x * tilt / W).min(H - 1);
+            for k in 0..frames {
+                let mut f = std::vec![10u8; W * H * 3];
+                for x in 0..W {
+                    put(&mut f, W, x, row(x), [220, 40, 40]);
+                }
+                if k == 0 {
+                    for x in from..from + len {
+                        put(&mut f, W, x, strip, [250, 30, 30]);
+                    }
+                }
+                b.add_frame(&f, W * 3).unwrap();
+            }
+            let band = b.band(0.0).unwrap();
+            let held = |r: usize| (band.start as usize..band.end as usize).contains(&r);
+            for x in 0..W {
+                proptest::prop_assert!(
+                    held(row(x)),
+                    "{band:?} misses the line's row {} at column {x}", row(x)
+                );
+            }
+            // Beyond the fences' least reach (12 rows at 120) and the
+            // line's tilt, the strip is left out.
+            let far = strip + 20 < line || strip > line + tilt + 20;
+            proptest::prop_assert!(!far || !held(strip), "{band:?} holds the strip at {strip}");
+        }
+    }
+
     /// A 5 MP frame (1944 rows) sees the same line 14 rows thick: found,
     /// where a fixed 6 rows from its peak were still on it. A red surface
     /// 60 rows tall is still not a line.
