@@ -64,7 +64,7 @@ pub const fn column_step(width: u16) -> usize {
 /// the distance between the quartiles (and [`FENCE_MIN`]) are left out of
 /// the band ([`BandFinder::band`]): a red thing far from the line that
 /// passes both tests in a few columns of some frames, not the line. The
-/// real drive's line lies in rows 230–285, and a red thing at the top of
+/// real drive's line lies in rows 245–280, and a red thing at the top of
 /// its view (rows 0–20) passes in a few columns of a few frames. With the
 /// drive's colours cooler (red × 0.8, blue × 1.2), at a gamma of 0.7 or
 /// 1.6 times as bright, enough passed for the 2nd percentile to reach row

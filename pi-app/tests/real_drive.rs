@@ -322,10 +322,12 @@ fn drive_frames(src: &Path) -> Vec<PathBuf> {
 /// A camera's colour balance and tone curve must not move `--stripe auto`
 /// off the line. A cooler white balance (red × 0.8, blue × 1.2) or a
 /// gamma of 0.7 lets a red thing far above the line (rows 0–20, the line
-/// at 230–285) pass the band finder's tests in a few columns of some
+/// at 245–280) pass the band finder's tests in a few columns of some
 /// frames; its 2nd percentile then took the stripe to row 0, every
 /// frame's stripe held the upper image as well, and the kernel took twice
-/// as long (397 and 497 µs a frame against 200). Now the band leaves out
+/// as long (OpenCV's versions of the two: 397 and 497 µs a frame against
+/// 200). Before the fences this failed on the first frame of the cooler
+/// drive (stripe rows 0–310). Now the band leaves out
 /// peaks far from the quartiles of all of them
 /// (`laserline_kernel::band::FENCE_IQR`): the stripe keeps to the line,
 /// and every judged frame keeps its label.
