@@ -50,7 +50,12 @@ fn replay(args: &[&str]) -> Vec<(u32, String)> {
 
 /// As [`replay`], on the frames in `dir` (named as the drive's).
 fn replay_in(dir: &Path, args: &[&str]) -> Vec<(u32, String)> {
-    let v: Vec<(u32, String)> = replay_json(args, dir)
+    decisions(&replay_json(args, dir))
+}
+
+/// (frame number, decision) of each of replay's JSON lines, one per frame.
+fn decisions(lines: &[serde_json::Value]) -> Vec<(u32, String)> {
+    let v: Vec<(u32, String)> = lines
         .iter()
         .map(|j| {
             let frame = j["frame"].as_str().unwrap();
@@ -68,9 +73,18 @@ fn check(args: &[&str]) {
 
 /// As [`check`], on the frames in `dir`.
 fn check_in(dir: &Path, args: &[&str]) {
+    labels_hold(
+        &replay_in(dir, args),
+        &format!("{} {args:?}", dir.display()),
+    );
+}
+
+/// Every judged frame of `verdicts` has its label; `what` names the run.
+fn labels_hold(verdicts: &[(u32, String)], what: &str) {
     let mut misses = Vec::new();
     let mut unjudged = Vec::new();
-    for (n, d) in replay_in(dir, args) {
+    for (n, d) in verdicts {
+        let n = *n;
         match expected(n) {
             Some(true) if d != "forward" => {
                 misses.push(format!("img{n:04}: {d}, expected forward"))
@@ -82,11 +96,10 @@ fn check_in(dir: &Path, args: &[&str]) {
             _ => {}
         }
     }
-    eprintln!("{args:?}: not judged: {}", unjudged.join(" "));
+    eprintln!("{what}: not judged: {}", unjudged.join(" "));
     assert!(
         misses.is_empty(),
-        "{} {args:?}: {} misses:\n{}",
-        dir.display(),
+        "{what}: {} misses:\n{}",
         misses.len(),
         misses.join("\n")
     );
@@ -103,15 +116,7 @@ fn check_in(dir: &Path, args: &[&str]) {
 /// changed a label, nor did a warmer white balance or 8 rows up.
 #[test]
 fn the_drive_keeps_its_verdicts_through_exposure_noise_blur_and_recompression() {
-    let src = shared().join("data/real/floor-blocks");
-    let names = drive_frames(&src);
-    let frames: Vec<(String, image::RgbImage)> = names
-        .iter()
-        .map(|p| {
-            let stem = p.file_stem().unwrap().to_str().unwrap().to_string();
-            (stem, image::open(p).unwrap().to_rgb8())
-        })
-        .collect();
+    let frames = drive_images();
     // Each change a table or a pass over the bytes: this test code is not
     // optimised.
     let scale = |k: f32| {
@@ -162,13 +167,7 @@ fn the_drive_keeps_its_verdicts_through_exposure_noise_blur_and_recompression() 
         ("down", Box::new(down)),
     ];
     for (name, change) in &changes {
-        let dir = tempfile::tempdir().unwrap();
-        for (stem, img) in &frames {
-            // PPM: nothing to compress, quick to write.
-            change(img)
-                .save(dir.path().join(format!("{stem}.ppm")))
-                .unwrap();
-        }
+        let dir = write_ppm(&frames, change);
         eprintln!("{name}");
         check_in(dir.path(), &["--stripe", "auto"]);
     }
@@ -333,44 +332,38 @@ fn drive_frames(src: &Path) -> Vec<PathBuf> {
 /// and every judged frame keeps its label.
 #[test]
 fn the_auto_stripe_stays_on_the_line_through_white_balance_and_gamma() {
-    let src = shared().join("data/real/floor-blocks");
-    let frames: Vec<(String, image::RgbImage)> = drive_frames(&src)
-        .iter()
-        .map(|p| {
-            let stem = p.file_stem().unwrap().to_str().unwrap().to_string();
-            (stem, image::open(p).unwrap().to_rgb8())
-        })
-        .collect();
+    let frames = drive_images();
     let gamma: Vec<u8> = (0..=255u16)
         .map(|c| (255.0 * (c as f32 / 255.0).powf(0.7)).round() as u8)
         .collect();
-    type Change<'a> = Box<dyn Fn(&mut image::Rgb<u8>) + 'a>;
+    // Each pixel changed in place.
+    fn per_pixel(f: impl Fn(&mut image::Rgb<u8>)) -> impl Fn(&image::RgbImage) -> image::RgbImage {
+        move |img| {
+            let mut o = img.clone();
+            o.pixels_mut().for_each(&f);
+            o
+        }
+    }
+    type Change<'a> = Box<dyn Fn(&image::RgbImage) -> image::RgbImage + 'a>;
     let changes: [(&str, Change); 2] = [
         (
             "cooler",
-            Box::new(|p: &mut image::Rgb<u8>| {
+            Box::new(per_pixel(|p| {
                 p[0] = (p[0] as f32 * 0.8).round() as u8;
                 p[2] = (p[2] as f32 * 1.2).round().min(255.0) as u8;
-            }),
+            })),
         ),
         (
             "gamma 0.7",
-            Box::new(|p: &mut image::Rgb<u8>| {
-                for c in p.0.iter_mut() {
-                    *c = gamma[*c as usize];
-                }
-            }),
+            Box::new(per_pixel(|p| {
+                p.0.iter_mut().for_each(|c| *c = gamma[*c as usize])
+            })),
         ),
     ];
     for (name, change) in &changes {
-        let dir = tempfile::tempdir().unwrap();
-        for (stem, img) in &frames {
-            let mut o = img.clone();
-            o.pixels_mut().for_each(change);
-            o.save(dir.path().join(format!("{stem}.ppm"))).unwrap();
-        }
+        let dir = write_ppm(&frames, change);
         let lines = replay_json(&["--stripe", "auto"], dir.path());
-        assert_eq!(lines.len(), 85, "{name}: one line per frame");
+        let verdicts = decisions(&lines);
         for j in &lines {
             let top = j["stripe"][0].as_u64().unwrap();
             assert!(
@@ -380,9 +373,34 @@ fn the_auto_stripe_stays_on_the_line_through_white_balance_and_gamma() {
                 j["stripe"]
             );
         }
-        eprintln!("{name}");
-        check_in(dir.path(), &["--stripe", "auto"]);
+        labels_hold(&verdicts, &format!("{name} --stripe auto"));
     }
+}
+
+/// The drive's photographs, decoded, with their file stems.
+fn drive_images() -> Vec<(String, image::RgbImage)> {
+    drive_frames(&shared().join("data/real/floor-blocks"))
+        .iter()
+        .map(|p| {
+            let stem = p.file_stem().unwrap().to_str().unwrap().to_string();
+            (stem, image::open(p).unwrap().to_rgb8())
+        })
+        .collect()
+}
+
+/// `frames` changed by `change`, written as PPM (nothing to compress,
+/// quick to write) to a temporary folder under their stems.
+fn write_ppm(
+    frames: &[(String, image::RgbImage)],
+    change: impl Fn(&image::RgbImage) -> image::RgbImage,
+) -> tempfile::TempDir {
+    let dir = tempfile::tempdir().unwrap();
+    for (stem, img) in frames {
+        change(img)
+            .save(dir.path().join(format!("{stem}.ppm")))
+            .unwrap();
+    }
+    dir
 }
 
 /// `replay ARGS DIR`, the JSON line of each frame.
