@@ -202,7 +202,10 @@ fn config_file(data: &[u8]) {
         .map(OsString::from)
         .collect();
     let cmd = Top::command();
-    let (out, from) = match laserline::config_file::merge(&cmd, args.clone()) {
+    let merged = laserline::config_file::merge(&cmd, args.clone());
+    // `merge` has read the file; leave nothing behind in the temp dir.
+    let _ = std::fs::remove_file(&path);
+    let (out, from) = match merged {
         Ok(v) => v,
         Err(e) => {
             let m = e.to_string();

@@ -162,10 +162,10 @@ mod tests {
         )
     }
 
-    fn write(name: &str, text: &str) -> PathBuf {
-        let dir = std::env::temp_dir().join(format!("laserline-cfg-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let p = dir.join(name);
+    /// Writes `text` to `name` in `dir`, which the test holds so that it
+    /// is removed when the test ends.
+    fn write(dir: &tempfile::TempDir, name: &str, text: &str) -> PathBuf {
+        let p = dir.path().join(name);
         std::fs::write(&p, text).unwrap();
         p
     }
@@ -176,7 +176,9 @@ mod tests {
 
     #[test]
     fn keys_become_flags_and_flags_win() {
+        let dir = tempfile::tempdir().unwrap();
         let p = write(
+            &dir,
             "a.toml",
             "min_area = 50\nblobs = true\n[gpio]\nlaser-pin = 17\n",
         );
@@ -206,7 +208,8 @@ mod tests {
 
     #[test]
     fn unknown_keys_and_bad_types_are_named() {
-        let p = write("b.toml", "[gpio]\nlazer-pin = 17\n");
+        let dir = tempfile::tempdir().unwrap();
+        let p = write(&dir, "b.toml", "[gpio]\nlazer-pin = 17\n");
         let e = merge(
             &cmd(),
             args(&["laserline", "run", "--config", p.to_str().unwrap()]),
@@ -216,20 +219,20 @@ mod tests {
             e.to_string().contains("unknown key `gpio.lazer-pin`"),
             "{e}"
         );
-        let p = write("c.toml", "blobs = 3\n");
+        let p = write(&dir, "c.toml", "blobs = 3\n");
         let e = merge(
             &cmd(),
             args(&["laserline", "run", &format!("--config={}", p.display())]),
         )
         .unwrap_err();
         assert!(e.to_string().contains("`blobs` is a switch"), "{e}");
-        let p = write("d.toml", "min-area = [1]\n");
+        let p = write(&dir, "d.toml", "min-area = [1]\n");
         assert!(merge(
             &cmd(),
             args(&["laserline", "run", "--config", p.to_str().unwrap()])
         )
         .is_err());
-        let p = write("e.toml", "min-area = \n");
+        let p = write(&dir, "e.toml", "min-area = \n");
         let e = merge(
             &cmd(),
             args(&["laserline", "run", "--config", p.to_str().unwrap()]),

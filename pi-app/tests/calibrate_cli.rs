@@ -103,8 +103,8 @@ fn fails_naming(args: &[&str], words: &[&str]) {
 
 #[test]
 fn bad_records_are_refused_with_file_and_field() {
-    let dir = std::env::temp_dir().join(format!("laserline-cal-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
     let write = |name: &str, text: &str| {
         let p = dir.join(name);
         std::fs::write(&p, text).unwrap();
@@ -278,8 +278,8 @@ fn stripe_on_red_things_at_several_rows_is_refused() {
 
 #[test]
 fn replay_with_a_range_model_prints_millimetres_and_nulls() {
-    let dir = std::env::temp_dir().join(format!("laserline-range-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
     let fit = laserline(&["calibrate", "range", "--readings", &record()]);
     assert!(fit.status.success());
     let model = dir.join("fit.json");
