@@ -3,7 +3,8 @@
 //! laser row (debugging aid): `cargo run --release -p laserline-tests
 //! --example why -- SEED INDEX`. `TRUTH=1` adds the truth across the
 //! corridor, `PRIOR=1` the rig, band and prior, `COLS=A:B:STEP` the line
-//! profile of every STEP-th column in `A..B` beside the truth, `SIZE=WxH`
+//! profile of every STEP-th column in `A..B` beside the truth and the
+//! calibration (row / peak), `SIZE=WxH`
 //! the scene at another size than 640x480.
 use laserline_tests::pipeline::{product_decision, Product, SimDetector};
 use laserline_tests::sim::{random_scene, shoot};
@@ -86,13 +87,15 @@ fn main() {
                     .unwrap_or("-".into())
             };
             println!(
-                "  x {x}: truth {:?} {:?} | floor {:?} | best {} second {} peak {:?}",
+                "  x {x}: truth {:?} {:?} | floor {:?} | best {} second {} peak {:?} | calibrated {:?}/{:?}",
                 ct.kind,
                 ct.row.map(|r| r.round()),
                 floor.map(|fl| fl.row(x as f32).round()),
                 pt(pr.at(x)),
                 pt(pr.second(x)),
                 pr.peak(x).map(|k| (k.row, k.score)),
+                p.prior_row(x).map(|r| r.round()),
+                p.prior_peak(x),
             );
         }
     }

@@ -221,6 +221,12 @@ impl Product {
         self.steering.prior_row(x)
     }
 
+    /// The calibrated floor line's peak score at column `x`, if calibrated
+    /// and known there.
+    pub fn prior_peak(&self, x: u16) -> Option<u8> {
+        self.steering.prior_peak(x)
+    }
+
     /// The steering parameters in force.
     pub fn params(&self) -> &SteeringParams {
         &self.params
