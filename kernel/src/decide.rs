@@ -259,7 +259,9 @@ pub struct SteeringParams {
     /// columns' peaks ([`LineProfile::peak`]) where there is no segment (a
     /// line too faint for the threshold, as on a red rug), or as their
     /// runner-up segments (under a brighter red stripe elsewhere in the
-    /// column); see [`Steering`], step 4. The detector takes the peaks
+    /// column); see [`Steering`], step 4. With a calibrated floor, also
+    /// whether such peaks as bright as the calibration's are line points
+    /// for the floor fit (step 1). The detector takes the peaks
     /// with the automatic threshold only: with a fixed one only the
     /// runner-ups count. Default `true`.
     pub faint_floor: bool,
@@ -328,7 +330,15 @@ enum Class {
 ///
 /// 1. **Usable points.** A column's line point counts when a neighbour
 ///    within two columns has a point within two rows: a real line is
-///    continuous, a noise speck is not.
+///    continuous, a noise speck is not. With a calibrated floor whose
+///    peaks are known ([`Steering::set_prior_peaks`]), a column with no
+///    segment whose peak is at least three quarters of the calibration's
+///    there is a point at the peak's row, when a neighbour within two
+///    columns has a point or such a peak within a row of it: the floor's
+///    own line, as bright as on the clear floor, under a threshold that a
+///    brighter face across most of the view lifted above it. Without
+///    those points the fit has only the face and takes it for a tilted
+///    floor.
 /// 2. **The floor line.** On a flat floor the laser draws a straight line
 ///    (possibly tilted). It is found in every frame by a deterministic
 ///    consensus fit over pairs of points; among lines that explain at least
@@ -509,7 +519,7 @@ impl<const W: usize> Steering<W> {
                 });
             }
         }
-        self.usable_points(profile, width);
+        self.usable_points(profile, width, false);
         let spread = reject_off_floor(&mut self.rows[..w], &mut self.floor[..w], config.height);
         // `floor` was the fit's scratch: no judged frame's floor, whether
         // the prior is refused here or by `set_prior`.
@@ -577,18 +587,45 @@ impl<const W: usize> Steering<W> {
     }
 
     /// Usable points into `self.rows`: a column's point counts when a
-    /// neighbour within two columns has a point within two rows.
-    fn usable_points(&mut self, profile: &LineProfile<W>, width: u16) {
+    /// neighbour within two columns has a point within two rows. With
+    /// `faint`, a column with no segment whose peak is at least
+    /// [`FAINT_OF_CALIBRATION`] quarters of the calibration's there is a point too,
+    /// at the peak's row, when a neighbour within two columns has a point
+    /// or such a peak within a row of it: the floor's own line under a
+    /// threshold that something brighter lifted, which goes on from column
+    /// to column where noise does not.
+    // Not inlined: in `judge` the faint branch changed the code around
+    // it, 2,332 more x86-64 instructions a 640×480 line frame than before
+    // it (callgrind, `laserline-a72-probe --decide`); out of line, 67
+    // fewer.
+    #[inline(never)]
+    fn usable_points(&mut self, profile: &LineProfile<W>, width: u16, faint: bool) {
+        let cal = &self.prior_peak;
+        let faint_row = |x: u16| -> Option<f32> {
+            if profile.at(x).is_some() {
+                return None;
+            }
+            let c = cal[x as usize] as u32;
+            let pk = profile.peak(x)?;
+            (c > 0 && 4 * pk.score as u32 >= FAINT_OF_CALIBRATION * c).then_some(pk.row as f32)
+        };
         for x in 0..width {
-            let row = profile.at(x).and_then(|pt| {
-                let lo = x.saturating_sub(2);
-                let hi = x.saturating_add(2).min(width - 1);
-                (lo..=hi)
+            let lo = x.saturating_sub(2);
+            let hi = x.saturating_add(2).min(width - 1);
+            let row = match profile.at(x) {
+                Some(pt) => (lo..=hi)
                     .filter(|&n| n != x)
                     .filter_map(|n| profile.at(n))
                     .any(|q| libm::fabsf(q.row - pt.row) <= 2.0)
-                    .then_some(pt.row)
-            });
+                    .then_some(pt.row),
+                None if !faint => None,
+                None => faint_row(x).filter(|&r| {
+                    (lo..=hi)
+                        .filter(|&n| n != x)
+                        .filter_map(|n| profile.at(n).map(|q| q.row).or_else(|| faint_row(n)))
+                        .any(|q| libm::fabsf(q - r) <= 1.0)
+                }),
+            };
             self.rows[x as usize] = row.unwrap_or(f32::NAN);
         }
     }
@@ -657,7 +694,8 @@ impl<const W: usize> Steering<W> {
             .floor_tolerance
             .unwrap_or_else(|| (cfg.height as f32 * 0.007).max(2.0));
         // 1. usable points
-        self.usable_points(profile, width);
+        let faint = p.faint_floor && self.prior_of.is_some();
+        self.usable_points(profile, width, faint);
         let rows = &self.rows[..w];
         let usable = |x: u16| -> Option<f32> {
             let r = rows[x as usize];
@@ -968,6 +1006,16 @@ const FAINT_SHARE: f32 = 0.75;
 /// floor, all truly floor, where 0.5 took 1340 and 33 of a hole's or an
 /// obstacle's.
 const FAINT_SPREAD: f32 = 0.4;
+
+/// A column with no segment whose peak is at least this many quarters of
+/// the calibrated floor line's peak there is a usable point of a faint line
+/// (see [`Steering::usable_points`]). Over seeds 1–6 of the simulator
+/// (3600 scenes, calibrated), three quarters turned false forwards 32 → 29,
+/// false turns 35 → 34, direction 1192 → 1200 of 1260 and stop right 871 →
+/// 877 of 961 (16 scenes better, 1 worse, all in bright or lit rooms).
+/// Half the calibration's gave the same within a few scenes (29, 33, 1200,
+/// 875: ten scenes changed, both ways); three quarters is the stricter.
+const FAINT_OF_CALIBRATION: u32 = 3;
 
 /// A stretch of [`Class::Faint`] columns this many times the narrowest
 /// gap ([`SteeringParams::min_gap`]) wide is floor ([`faint_runs`]).
@@ -1888,6 +1936,57 @@ mod tests {
         let mut st = calibrated_by(&cal, params, PriorBand::uniform(8.0)).0;
         let v = raw_verdict(&peaked(|x| Some((tilted(x), 110))), &mut st);
         assert_eq!(v.decision, Decision::Forward, "{v:?}");
+    }
+
+    #[test]
+    fn a_faint_floor_line_as_bright_as_the_calibrations_holds_the_fit() {
+        // Calibrated on a floor whose line (row 40) peaks at 120, with a
+        // band of 12 rows. A face over 40..200, 10 rows nearer (within the
+        // band) and 200 bright (less than twice the calibration's: the
+        // face-brightness rule does not see it), sets the automatic
+        // threshold at 110; the floor's line over 0..40 peaks at 100 and
+        // shows only as the columns' peaks.
+        let floor = peaked(|_| Some((40, 120)));
+        let face = |floor_line: &dyn Fn(usize) -> usize| {
+            peaked(|x| {
+                Some(if x < 40 {
+                    (floor_line(x), 100)
+                } else {
+                    (30, 200)
+                })
+            })
+        };
+        let calibrated = |faint_floor: bool| {
+            let params = SteeringParams {
+                faint_floor,
+                ..SteeringParams::default()
+            };
+            let (st, r) = calibrated_by(&floor, params, PriorBand::uniform(12.0));
+            r.unwrap();
+            assert_eq!(st.prior_peak(10), Some(120));
+            st
+        };
+        let f = face(&|_| 40);
+        // Its peaks are points: the floor beside the face, farther and on
+        // the calibration, is the floor, the face an obstacle, the left free.
+        let v = auto_verdict(&f, &mut calibrated(true));
+        assert_eq!(spans(&v), [(40, 200, GapKind::Obstacle)], "{v:?}");
+        assert_eq!(v.decision, Decision::Left, "{v:?}");
+        // Without them the fit has only the face, takes it for a pitched
+        // floor, and the robot drives into it.
+        let v = auto_verdict(&f, &mut calibrated(false));
+        assert_eq!(v.decision, Decision::Forward, "{v:?}");
+        // Peaks that jump from column to column are noise, not a line: they
+        // do not move the fit off the face.
+        let f = face(&|x| [36, 40, 44][x % 3]);
+        let v = auto_verdict(&f, &mut calibrated(true));
+        let fl = v.floor.expect("a floor");
+        assert!(libm::fabsf(fl.row(100.0) - 30.0) < 1.0, "{v:?}");
+        // Nor do peaks under three quarters of the calibration's.
+        let dim = peaked(|x| Some(if x < 40 { (40, 85) } else { (30, 200) }));
+        let v = auto_verdict(&dim, &mut calibrated(true));
+        let fl = v.floor.expect("a floor");
+        assert!(libm::fabsf(fl.row(100.0) - 30.0) < 1.0, "{v:?}");
     }
 
     #[test]

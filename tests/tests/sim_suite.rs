@@ -52,10 +52,10 @@ const SEED: u64 = 1;
 const SCENES: u64 = 500;
 
 /// Regression floors for the calibrated product (see the module docs):
-/// the three targets, which this seed meets (0.3 %, 1.0 %, 96.5 %:
-/// three more direction misses fail), and a floor for stopping (90 %,
-/// raised from 85 % when the CI seed reached 124 of 134: four more stop
-/// misses fail).
+/// the three targets, which this seed meets (0.3 %, 0.5 %, 97.1 %:
+/// four more direction misses fail), and a floor for stopping (90 %,
+/// raised from 85 % when the CI seed reached 124 of 134; at 125 now, five
+/// more stop misses fail).
 const MAX_FALSE_FORWARD: f64 = 0.01;
 const MAX_FALSE_TURN: f64 = 0.03;
 const MIN_DIRECTION: f64 = 0.95;
