@@ -157,7 +157,6 @@ fn bad_records_are_refused_with_file_and_field() {
         &["calibrate", "range", "--readings", &noh],
         &["noh.yml", "h"],
     );
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]
@@ -329,7 +328,6 @@ fn replay_with_a_range_model_prints_millimetres_and_nulls() {
     ]);
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("bad.json"));
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 /// A dark `w` × `h` frame with a line three rows tall of `colour` from row
