@@ -702,7 +702,17 @@ impl<const W: usize> Steering<W> {
             (!r.is_nan()).then_some(r)
         };
         let n_usable = rows.iter().filter(|r| !r.is_nan()).count();
-        if (n_usable as f32) < p.min_line * w as f32 || n_usable < 2 {
+        // Whether there is a line: the laser's own segments. A faint
+        // point supports the fit of a line that is there; it is no
+        // evidence of one (a frame without a segment stops, DESIGN.md §3).
+        let n_seen = if faint {
+            (0..width)
+                .filter(|&x| profile.at(x).is_some() && !rows[x as usize].is_nan())
+                .count()
+        } else {
+            n_usable
+        };
+        if (n_seen as f32) < p.min_line * w as f32 || n_seen < 2 {
             return Verdict::stop(Reason::NoLine);
         }
         // 2. the floor line
@@ -1015,6 +1025,8 @@ const FAINT_SPREAD: f32 = 0.4;
 /// 877 of 961 (16 scenes better, 1 worse, all in bright or lit rooms).
 /// Half the calibration's gave the same within a few scenes (29, 33, 1200,
 /// 875: ten scenes changed, both ways); three quarters is the stricter.
+/// Such points only support the fit: whether there is a line at all
+/// counts the columns with a segment, so a frame with none stops.
 const FAINT_OF_CALIBRATION: u32 = 3;
 
 /// A stretch of [`Class::Faint`] columns this many times the narrowest
@@ -1987,6 +1999,40 @@ mod tests {
         let v = auto_verdict(&dim, &mut calibrated(true));
         let fl = v.floor.expect("a floor");
         assert!(libm::fabsf(fl.row(100.0) - 30.0) < 1.0, "{v:?}");
+    }
+
+    #[test]
+    fn faint_points_are_no_line_of_their_own() {
+        // Calibrated on a line at row 40 peaking at 120. In a stream the
+        // automatic threshold comes from the frame before: after a frame
+        // whose line peaks at 200 it is 110, and the next frame's line,
+        // at 100, has no segment anywhere. Its peaks are as bright as
+        // three quarters of the calibration's, but with no segment there
+        // is no line: stop (DESIGN.md §3), as without a calibration.
+        let floor = peaked(|_| Some((40, 120)));
+        let (mut st, r) =
+            calibrated_by(&floor, SteeringParams::default(), PriorBand::uniform(12.0));
+        r.unwrap();
+        let mut c = Config::new(W as u16, H as u16, PixelFormat::Gray8);
+        c.stripe = Span::new(0, H as u16);
+        c.corridor = Span::new(60, 140);
+        c.threshold = Threshold::Auto;
+        c.smooth = 1;
+        c.ridge = 0;
+        let mut d: Detector<W, 100, 200, 64> = Detector::new(c).unwrap();
+        d.process_frame(&peaked(|_| Some((40, 200))), W, true)
+            .unwrap();
+        let s = d
+            .process_frame(&peaked(|_| Some((40, 100))), W, false)
+            .unwrap();
+        assert_eq!(s.line_columns, 0, "{s:?}");
+        assert_eq!(d.profile().peak(100).map(|k| k.score), Some(100));
+        let v = st.decide(d.profile(), &s, &c);
+        assert_eq!(
+            (v.decision, v.reason),
+            (Decision::Stop, Reason::NoLine),
+            "{v:?}"
+        );
     }
 
     #[test]
