@@ -1356,12 +1356,7 @@ mod tests {
     /// The verdict on `f` with the scores as they are (no smoothing, no
     /// ridge), so that a test draws exactly the segments it means.
     fn raw_verdict(f: &[u8], steering: &mut Steering<W>) -> Verdict {
-        let mut c = Config::new(W as u16, H as u16, PixelFormat::Gray8);
-        c.stripe = Span::new(0, H as u16);
-        c.corridor = Span::new(60, 140);
-        c.threshold = Threshold::Fixed(100);
-        c.smooth = 1;
-        c.ridge = 0;
+        let c = raw_config(Threshold::Fixed(100));
         let mut d: Detector<W, 100, 200, 64> = Detector::new(c).unwrap();
         let s = d.process_frame(f, W, false).unwrap();
         steering.decide(d.profile(), &s, &c)
@@ -1369,15 +1364,23 @@ mod tests {
 
     /// As [`raw_verdict`], with the automatic threshold primed from `f`.
     fn auto_verdict(f: &[u8], steering: &mut Steering<W>) -> Verdict {
-        let mut c = Config::new(W as u16, H as u16, PixelFormat::Gray8);
-        c.stripe = Span::new(0, H as u16);
-        c.corridor = Span::new(60, 140);
-        c.threshold = Threshold::Auto;
-        c.smooth = 1;
-        c.ridge = 0;
+        let c = raw_config(Threshold::Auto);
         let mut d: Detector<W, 100, 200, 64> = Detector::new(c).unwrap();
         let s = d.process_frame(f, W, true).unwrap();
         steering.decide(d.profile(), &s, &c)
+    }
+
+    /// The tests' grey `W × H` frames: the whole frame is the stripe, the
+    /// corridor columns 60..140, the scores as they are (no smoothing, no
+    /// ridge), with `threshold`.
+    fn raw_config(threshold: Threshold) -> Config {
+        let mut c = Config::new(W as u16, H as u16, PixelFormat::Gray8);
+        c.stripe = Span::new(0, H as u16);
+        c.corridor = Span::new(60, 140);
+        c.threshold = threshold;
+        c.smooth = 1;
+        c.ridge = 0;
+        c
     }
 
     /// A grey frame (20) with a peaked line: `line(x)` gives the row and
@@ -2013,12 +2016,7 @@ mod tests {
         let (mut st, r) =
             calibrated_by(&floor, SteeringParams::default(), PriorBand::uniform(12.0));
         r.unwrap();
-        let mut c = Config::new(W as u16, H as u16, PixelFormat::Gray8);
-        c.stripe = Span::new(0, H as u16);
-        c.corridor = Span::new(60, 140);
-        c.threshold = Threshold::Auto;
-        c.smooth = 1;
-        c.ridge = 0;
+        let c = raw_config(Threshold::Auto);
         let mut d: Detector<W, 100, 200, 64> = Detector::new(c).unwrap();
         d.process_frame(&peaked(|_| Some((40, 200))), W, true)
             .unwrap();
