@@ -338,7 +338,9 @@ enum Class {
 ///    own line, as bright as on the clear floor, under a threshold that a
 ///    brighter face across most of the view lifted above it. Without
 ///    those points the fit has only the face and takes it for a tilted
-///    floor.
+///    floor. They only support the fit: whether the frame has a line at
+///    all counts the columns with a segment, so a frame without one
+///    stops for no line.
 /// 2. **The floor line.** On a flat floor the laser draws a straight line
 ///    (possibly tilted). It is found in every frame by a deterministic
 ///    consensus fit over pairs of points; among lines that explain at least
