@@ -601,7 +601,15 @@ impl<const W: usize> Steering<W> {
     // it (callgrind, `laserline-a72-probe --decide`); out of line, 67
     // fewer.
     #[inline(never)]
-    fn usable_points(&mut self, profile: &LineProfile<W>, width: u16, faint: bool) {
+    ///
+    /// Returns how many columns have a usable point, and how many of those
+    /// are the laser's own segments (not faint peaks).
+    fn usable_points(
+        &mut self,
+        profile: &LineProfile<W>,
+        width: u16,
+        faint: bool,
+    ) -> (usize, usize) {
         let cal = &self.prior_peak;
         let faint_row = |x: u16| -> Option<f32> {
             if profile.at(x).is_some() {
@@ -611,10 +619,13 @@ impl<const W: usize> Steering<W> {
             let pk = profile.peak(x)?;
             (c > 0 && 4 * pk.score as u32 >= FAINT_OF_CALIBRATION * c).then_some(pk.row as f32)
         };
+        let (mut usable, mut seen) = (0, 0);
         for x in 0..width {
             let lo = x.saturating_sub(2);
             let hi = x.saturating_add(2).min(width - 1);
-            let row = match profile.at(x) {
+            let at = profile.at(x);
+            let segment = at.is_some();
+            let row = match at {
                 Some(pt) => (lo..=hi)
                     .filter(|&n| n != x)
                     .filter_map(|n| profile.at(n))
@@ -628,8 +639,11 @@ impl<const W: usize> Steering<W> {
                         .any(|q| libm::fabsf(q - r) <= 1.0)
                 }),
             };
+            usable += row.is_some() as usize;
+            seen += (row.is_some() && segment) as usize;
             self.rows[x as usize] = row.unwrap_or(f32::NAN);
         }
+        (usable, seen)
     }
 
     /// Judges one finished frame.
@@ -697,22 +711,14 @@ impl<const W: usize> Steering<W> {
             .unwrap_or_else(|| (cfg.height as f32 * 0.007).max(2.0));
         // 1. usable points
         let faint = p.faint_floor && self.prior_of.is_some();
-        self.usable_points(profile, width, faint);
+        // Whether there is a line: the laser's own segments. A faint
+        // point supports the fit of a line that is there; it is no
+        // evidence of one (a frame without a segment stops, DESIGN.md §3).
+        let (n_usable, n_seen) = self.usable_points(profile, width, faint);
         let rows = &self.rows[..w];
         let usable = |x: u16| -> Option<f32> {
             let r = rows[x as usize];
             (!r.is_nan()).then_some(r)
-        };
-        let n_usable = rows.iter().filter(|r| !r.is_nan()).count();
-        // Whether there is a line: the laser's own segments. A faint
-        // point supports the fit of a line that is there; it is no
-        // evidence of one (a frame without a segment stops, DESIGN.md §3).
-        let n_seen = if faint {
-            (0..width)
-                .filter(|&x| profile.at(x).is_some() && !rows[x as usize].is_nan())
-                .count()
-        } else {
-            n_usable
         };
         if (n_seen as f32) < p.min_line * w as f32 || n_seen < 2 {
             return Verdict::stop(Reason::NoLine);
