@@ -295,6 +295,19 @@ pub struct SteeringParams {
     /// simulated scenes at their own light into stops (7 with it; 1
     /// without the rule). Default 2.
     pub face_brightness: f32,
+    /// With a calibrated floor, a forward verdict whose floor may be a face
+    /// as wide as most of the view is checked against the floor beyond it:
+    /// a stretch of at least `min_gap` columns, nine in ten of them with
+    /// a line, farther than the fitted floor by at least this fraction of
+    /// the tilt band's middle (pitch), while that farther line is itself
+    /// within the band of the calibrated floor and the fitted floor is
+    /// nearer than the calibrated one by more than the tolerance. Both
+    /// could be the floor, tilted; one frame cannot tell which. Taking the
+    /// farther one for the floor is the safe reading, since obstacles
+    /// bring the line nearer: when that floor blocks the corridor, the
+    /// verdict is the one on that floor ([`Steering`], step 2). 0 turns it
+    /// off. Default 1.
+    pub far_floor_step: f32,
 }
 
 impl Default for SteeringParams {
@@ -311,6 +324,7 @@ impl Default for SteeringParams {
             faint_floor: true,
             min_step: 0.4,
             face_brightness: 2.0,
+            far_floor_step: 1.0,
         }
     }
 }
@@ -356,7 +370,13 @@ enum Class {
 ///    lies on the side of the best line that the other takes in the
 ///    middle; lines through points two thirds of the width apart (the
 ///    floor on both sides of a wide box, rolled) compete only as such
-///    others.
+///    others. When that floor leaves the corridor clear but is nearer than
+///    the calibrated floor, beside a stretch of line farther than it by
+///    more than the band's pitch and itself within the band, the two are
+///    one frame's ambiguity: a face as wide as most of the view with the
+///    floor beyond it, or a pitched floor beside a hole. The farther one
+///    is then the floor if that blocks the corridor: a false turn rather
+///    than a collision ([`SteeringParams::far_floor_step`]).
 /// 3. **Columns** are floor (within the tolerance of the floor line, or
 ///    with the column's runner-up segment on it, at least half as bright,
 ///    under a line that is not farther: past a drop's edge the laser
@@ -716,10 +736,6 @@ impl<const W: usize> Steering<W> {
         // evidence of one (a frame without a segment stops, DESIGN.md §3).
         let (n_usable, n_seen) = self.usable_points(profile, width, faint);
         let rows = &self.rows[..w];
-        let usable = |x: u16| -> Option<f32> {
-            let r = rows[x as usize];
-            (!r.is_nan()).then_some(r)
-        };
         if (n_seen as f32) < p.min_line * w as f32 || n_seen < 2 {
             return Verdict::stop(Reason::NoLine);
         }
@@ -746,6 +762,99 @@ impl<const W: usize> Steering<W> {
         ) else {
             self.floor[..w].fill(f32::NAN);
             return Verdict::stop(Reason::NoLine);
+        };
+        let band = prior.map(|(_, b)| b);
+        let v = self.verdict_for(profile, summary, cfg, fit, tol);
+        match band {
+            Some(band) if v.decision == Decision::Forward && p.far_floor_step > 0.0 => {
+                // The fitted floor may be a face as wide as most of the
+                // view, with the floor beyond it (step 2).
+                match self.far_floor(&v, fit, band, tol, width) {
+                    Some(alt) => {
+                        let v2 = self.verdict_for(profile, summary, cfg, alt, tol);
+                        if v2.decision != Decision::Forward {
+                            return v2;
+                        }
+                        self.verdict_for(profile, summary, cfg, fit, tol)
+                    }
+                    None => v,
+                }
+            }
+            _ => v,
+        }
+    }
+
+    /// The farther floor beside a forward verdict `v` on the floor `fit`
+    /// (relative to the calibrated floor), as a correction of the
+    /// calibrated floor within `band`, when there is one
+    /// ([`SteeringParams::far_floor_step`]): the widest such stretch, its
+    /// rows' mean refined over the whole width as the fit's candidates are.
+    fn far_floor(
+        &self,
+        v: &Verdict,
+        fit: FloorLine,
+        band: PriorBand,
+        tol: f32,
+        width: u16,
+    ) -> Option<FloorLine> {
+        let p = self.params;
+        let w = width as usize;
+        let (rows, prior) = (&self.rows[..w], &self.prior[..w]);
+        let rel = |x: u16| -> Option<f32> {
+            let r = rows.get(x as usize)? - prior.get(x as usize)?;
+            (!r.is_nan()).then_some(r)
+        };
+        let min_gap = libm::ceilf(p.min_gap * w as f32).max(2.0) as u16;
+        // Nearer by `d` rows: up the image when `nearer_is_up`.
+        let nearer = |d: f32| if p.nearer_is_up { -d } else { d };
+        let mut best: Option<(u16, f32)> = None;
+        for g in v.gaps.iter().filter(|g| g.kind == GapKind::Hole) {
+            let span = g.right - g.left;
+            if span < min_gap || 10 * (g.seen as u32) < 9 * (span as u32) {
+                continue;
+            }
+            let (n, sum) = (g.left..g.right)
+                .filter_map(rel)
+                .fold((0u32, 0.0f32), |(n, s), r| (n + 1, s + r));
+            if n == 0 {
+                continue;
+            }
+            let far = sum / n as f32;
+            let at = fit.row((g.left + g.right) as f32 / 2.0);
+            let step = nearer(at - far);
+            if libm::fabsf(far) <= band.middle
+                && nearer(at) > tol
+                && step >= p.far_floor_step * band.middle
+                && best.is_none_or(|(s, _)| span > s)
+            {
+                best = Some((span, far));
+            }
+        }
+        let (_, far) = best?;
+        fit::refine_correction(FloorLine::straight(far, 0.0), width, tol, &rel, band)
+    }
+
+    /// Steps 3 to 5 on the floor `fit` (relative to the calibrated floor
+    /// when there is one): the columns' classes, the gaps and the verdict.
+    fn verdict_for(
+        &mut self,
+        profile: &LineProfile<W>,
+        summary: &FrameSummary,
+        cfg: &Config,
+        fit: FloorLine,
+        tol: f32,
+    ) -> Verdict {
+        let width = profile.width().min(W as u16);
+        let w = width as usize;
+        let p = self.params;
+        let prior = match self.prior_of {
+            Some((pw, band)) if pw == width => Some((&self.prior[..w], band)),
+            _ => None,
+        };
+        let rows = &self.rows[..w];
+        let usable = |x: u16| -> Option<f32> {
+            let r = rows[x as usize];
+            (!r.is_nan()).then_some(r)
         };
         for x in 0..width {
             let base = prior.map_or(0.0, |(t, _)| t[x as usize]);
@@ -1647,6 +1756,37 @@ mod tests {
         let v = raw_verdict(&f, &mut calibrated(31.0, 4.5));
         assert_eq!(v.decision, Decision::Forward, "{v:?}");
         assert_eq!(v.gaps.first().map(|g| g.kind), Some(GapKind::Hole), "{v:?}");
+    }
+
+    #[test]
+    fn a_face_across_most_of_the_view_with_the_floor_beyond_it_is_not_driven_into() {
+        // Calibrated at row 30, within 8 rows for pitch. A box face 6 rows
+        // nearer (up) covers columns 20.. and the corridor; the floor
+        // shows only at the left end, 6 rows farther. Each line is within
+        // the band; they are 12 rows (more than the band) apart, and the
+        // face is no closer to the calibration than the floor. Taken for
+        // the floor, the face is driven into.
+        let f = frame(|x| Some(if x < 20 { 36 } else { 24 }));
+        for f in [f.clone(), mirrored(&f)] {
+            let v = raw_verdict(&f, &mut calibrated(30.0, 8.0));
+            assert!(v.corridor_blocked, "{v:?}");
+            assert_ne!(v.decision, Decision::Forward, "{v:?}");
+            let mut off = calibrated(30.0, 8.0);
+            off.params.far_floor_step = 0.0;
+            assert_eq!(raw_verdict(&f, &mut off).decision, Decision::Forward);
+        }
+        // The floor at the calibrated row with a hole's bottom at the band's
+        // far edge beside it, 8 rows farther: the floor is not nearer than
+        // the calibration, so it is the floor.
+        let f = frame(|x| Some(if x < 20 { 38 } else { 30 }));
+        let v = raw_verdict(&f, &mut calibrated(30.0, 8.0));
+        assert_eq!(v.decision, Decision::Forward, "{v:?}");
+        // A face nearer by less than the band than the floor beyond it is
+        // left to the rest of the rule (a floor pitched towards the robot
+        // and a hole beside it look the same).
+        let f = frame(|x| Some(if x < 20 { 34 } else { 27 }));
+        let v = raw_verdict(&f, &mut calibrated(30.0, 8.0));
+        assert_eq!(v.decision, Decision::Forward, "{v:?}");
     }
 
     #[test]

@@ -326,14 +326,7 @@ pub(super) fn fit_floor(
         // floor and lift the fit toward it. A tilted floor's inliers grow
         // from pass to pass instead. Then on a narrower band, for the
         // offset.
-        let mut line = pick;
-        for _ in 0..3 {
-            line = refine_straight(line, width, tol, &rel);
-        }
-        for _ in 0..2 {
-            line = refine_straight(line, width, REFINE_NARROW * tol, &rel);
-        }
-        return Some(line);
+        return Some(refine_passes(pick, width, tol, &rel));
     }
     // The farthest line with that support is the floor's depth (a box
     // stands nearer than the floor beyond it); of the lines at that depth,
@@ -365,6 +358,43 @@ pub(super) fn fit_floor(
     // a wider band (the bow moves the ends), then on the tolerance.
     let once = refine(line, width, 2.0 * tol, max_sag, &rel);
     Some(refine(once, width, tol, max_sag, &rel))
+}
+
+/// The refinement of a calibrated fit's pick: three passes on the
+/// tolerance, then two on a narrower band (see [`fit_floor`]).
+fn refine_passes(
+    pick: FloorLine,
+    width: u16,
+    tol: f32,
+    rel: &dyn Fn(u16) -> Option<f32>,
+) -> FloorLine {
+    let mut line = pick;
+    for _ in 0..3 {
+        line = refine_straight(line, width, tol, rel);
+    }
+    for _ in 0..2 {
+        line = refine_straight(line, width, REFINE_NARROW * tol, rel);
+    }
+    line
+}
+
+/// A correction of the calibrated floor from `start`, refined as the fit's
+/// pick is, when it stays within `band` (pitch in the middle, roll at the
+/// ends).
+pub(super) fn refine_correction(
+    start: FloorLine,
+    width: u16,
+    tol: f32,
+    rel: &dyn Fn(u16) -> Option<f32>,
+    band: PriorBand,
+) -> Option<FloorLine> {
+    let line = refine_passes(start, width, tol, rel);
+    let w = width as f32 - 1.0;
+    let m = line.row(w / 2.0);
+    (libm::fabsf(m) <= band.middle
+        && libm::fabsf(line.row(0.0) - m) <= band.ends
+        && libm::fabsf(line.row(w) - m) <= band.ends)
+        .then_some(line)
 }
 
 /// Least squares of a straight line on the inliers of `line` (within `tol`
