@@ -22,6 +22,8 @@ use serde::Serialize;
 /// One scene's result.
 #[derive(Clone, Debug, Serialize)]
 pub struct Outcome {
+    /// The suite's seed.
+    pub seed: u64,
     /// Scene index in the suite.
     pub index: u64,
     /// Light bin.
@@ -76,6 +78,7 @@ pub fn run_scene(seed: u64, index: u64, width: u32, height: u32, calibrated: boo
     });
     let t = &shot.truth;
     Outcome {
+        seed,
         index,
         light: t.light,
         label: t.label.clone(),

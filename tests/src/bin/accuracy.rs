@@ -1,14 +1,16 @@
 //! Accuracy of ours and the thesis on the same random simulated scenes.
 //!
 //! `cargo run --release -p laserline-tests --bin accuracy -- [--scenes N]
-//! [--seed S] [--size WxH] [--json] [--list]`
+//! [--seed S | --seed S-T] [--size WxH] [--json] [--list]`
 //!
 //! Prints one table by light level (false forward over blocked scenes,
 //! false turn over clear scenes, direction accuracy over blocked scenes with
 //! a clearly freer side), then the same by scene feature and ours on YUYV.
 //! `--json` prints one JSON object instead; `--list` adds every scene;
 //! `--calibrated` adds ours with a floor-line prior measured on a clear
-//! floor first (renders a second frame per scene).
+//! floor first (renders a second frame per scene). `--seed S-T` runs the
+//! suites of seeds S to T (inclusive) and counts them together, with a
+//! line on stderr as each seed ends.
 
 use laserline_tests::accuracy::{by_light, by_tag, format_table, run_with, Row};
 use std::process::ExitCode;
@@ -16,7 +18,8 @@ use std::time::Instant;
 
 struct Args {
     scenes: u64,
-    seed: u64,
+    /// First and last seed.
+    seeds: (u64, u64),
     width: u32,
     height: u32,
     json: bool,
@@ -25,12 +28,12 @@ struct Args {
 }
 
 const USAGE: &str =
-    "usage: accuracy [--scenes N] [--seed S] [--size WxH] [--json] [--list] [--calibrated]";
+    "usage: accuracy [--scenes N] [--seed S | --seed S-T] [--size WxH] [--json] [--list] [--calibrated]";
 
 fn parse() -> Result<Args, String> {
     let mut a = Args {
         scenes: 600,
-        seed: 1,
+        seeds: (1, 1),
         width: 640,
         height: 480,
         json: false,
@@ -51,9 +54,15 @@ fn parse() -> Result<Args, String> {
             }
             "--seed" => {
                 let v = value("--seed")?;
-                a.seed = v
-                    .parse()
-                    .map_err(|_| format!("--seed {v:?}: expected an integer"))?;
+                let (lo, hi) = v.split_once('-').unwrap_or((&v, &v));
+                a.seeds = match (lo.parse::<u64>(), hi.parse::<u64>()) {
+                    (Ok(lo), Ok(hi)) if lo <= hi => (lo, hi),
+                    _ => {
+                        return Err(format!(
+                            "--seed {v:?}: expected an integer or a range S-T with S <= T"
+                        ))
+                    }
+                };
             }
             "--size" => {
                 let v = value("--size")?;
@@ -101,13 +110,31 @@ fn main() -> ExitCode {
         }
     };
     let t0 = Instant::now();
-    let outcomes = run_with(a.seed, a.scenes, a.width, a.height, a.calibrated);
+    let (first, last) = a.seeds;
+    let mut outcomes = Vec::new();
+    for seed in first..=last {
+        outcomes.extend(run_with(seed, a.scenes, a.width, a.height, a.calibrated));
+        if last > first {
+            eprintln!(
+                "accuracy: seed {seed} done ({} of {}, {:.0} s)",
+                seed - first + 1,
+                last - first + 1,
+                t0.elapsed().as_secs_f64()
+            );
+        }
+    }
     let secs = t0.elapsed().as_secs_f64();
+    let seeds = if last > first {
+        format!("seeds {first}-{last}")
+    } else {
+        format!("seed {first}")
+    };
     let light = by_light(&outcomes);
     let tags = by_tag(&outcomes);
     if a.json {
         let mut j = serde_json::json!({
-            "seed": a.seed,
+            "seed": first,
+            "last_seed": last,
             "scenes": a.scenes,
             "width": a.width,
             "height": a.height,
@@ -122,8 +149,8 @@ fn main() -> ExitCode {
         return ExitCode::SUCCESS;
     }
     println!(
-        "laserline accuracy: {} simulated scenes, seed {}, {}x{} ({:.1} s)\n",
-        a.scenes, a.seed, a.width, a.height, secs
+        "laserline accuracy: {} simulated scenes a seed, {seeds}, {}x{} ({:.1} s)\n",
+        a.scenes, a.width, a.height, secs
     );
     print!("{}", format_table(&light));
     println!("\nby scene feature (a scene may have several):");
@@ -149,7 +176,8 @@ fn main() -> ExitCode {
                 .map(|d| format!(" calibrated {:<8}{}", d.as_str(), mark(d)))
                 .unwrap_or_default();
             println!(
-                "{:>5} {:<7} expected {:<8} ours {:<8}{}{cal} thesis {:<8}{} {}",
+                "{:>3}/{:<4} {:<7} expected {:<8} ours {:<8}{}{cal} thesis {:<8}{} {}",
+                o.seed,
                 o.index,
                 o.light,
                 o.expected.as_str(),
