@@ -6,65 +6,55 @@
 //! whose pixel at the truth's row is clipped white, the laser on white
 //! paper).
 use laserline_kernel::decide::Decision;
-use laserline_tests::pipeline::{product_decision, Product};
-use laserline_tests::sim::{random_scene, shoot};
+use laserline_tests::pipeline::{calibrated_runs, seed_args};
 
 fn main() {
-    let seeds: Vec<u64> = std::env::args()
-        .skip(1)
-        .filter_map(|a| a.parse().ok())
-        .collect();
-    for &seed in &seeds {
-        for i in 0..600u64 {
-            let scene = random_scene(seed, i, 640, 480);
-            let shot = shoot(&scene);
-            let t = &shot.truth;
-            if t.expected != Decision::Forward {
-                continue;
-            }
-            let Some(mut p) = Product::calibrated_for_scene(&scene) else {
-                println!("{seed}/{i} {}: no calibration (stop)", t.label);
-                continue;
-            };
-            let v = product_decision(&shot.frame, &mut p);
-            if v.decision == Decision::Forward {
-                continue;
-            }
-            let (c0, c1) = (t.corridor[0], t.corridor[1]);
-            let gaps: Vec<String> = v
-                .gaps
-                .iter()
-                .filter(|g| g.right > c0 && g.left < c1)
-                .map(|g| {
-                    // Columns whose pixel at the truth's row is clipped white
-                    // (the laser on white paper, bloomed).
-                    let f = &shot.frame;
-                    let white = (g.left..g.right)
-                        .filter(|&x| {
-                            let Some(r) = t.columns[x as usize].row else {
-                                return false;
-                            };
-                            let o = r.round() as usize * f.stride() + x as usize * 3;
-                            f.data
-                                .get(o..o + 3)
-                                .is_some_and(|p| p.iter().all(|&c| c >= 230))
-                        })
-                        .count();
-                    format!(
-                        "{}..{}:{:?}:{}:white {}",
-                        g.left, g.right, g.kind, g.seen, white
-                    )
-                })
-                .collect();
-            println!(
-                "{seed}/{i} {} lux {:.0} {:?} {:?} coverage {:.2} | {}",
-                t.label,
-                t.lux,
-                v.decision,
-                v.reason,
-                v.line_coverage,
-                gaps.join(" ")
-            );
+    for run in calibrated_runs(seed_args(), 600) {
+        let (t, seed, i) = (&run.shot.truth, run.seed, run.index);
+        if t.expected != Decision::Forward {
+            continue;
         }
+        let Some(v) = &run.verdict else {
+            println!("{seed}/{i} {}: no calibration (stop)", t.label);
+            continue;
+        };
+        if v.decision == Decision::Forward {
+            continue;
+        }
+        let (c0, c1) = (t.corridor[0], t.corridor[1]);
+        let f = &run.shot.frame;
+        let gaps: Vec<String> = v
+            .gaps
+            .iter()
+            .filter(|g| g.right > c0 && g.left < c1)
+            .map(|g| {
+                // Columns whose pixel at the truth's row is clipped white
+                // (the laser on white paper, bloomed).
+                let white = (g.left..g.right)
+                    .filter(|&x| {
+                        let Some(r) = t.columns[x as usize].row else {
+                            return false;
+                        };
+                        let o = r.round() as usize * f.stride() + x as usize * 3;
+                        f.data
+                            .get(o..o + 3)
+                            .is_some_and(|p| p.iter().all(|&c| c >= 230))
+                    })
+                    .count();
+                format!(
+                    "{}..{}:{:?}:{}:white {white}",
+                    g.left, g.right, g.kind, g.seen
+                )
+            })
+            .collect();
+        println!(
+            "{seed}/{i} {} lux {:.0} {:?} {:?} coverage {:.2} | {}",
+            t.label,
+            t.lux,
+            v.decision,
+            v.reason,
+            v.line_coverage,
+            gaps.join(" ")
+        );
     }
 }

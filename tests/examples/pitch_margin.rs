@@ -13,52 +13,42 @@
 //! rows): one frame cannot tell them apart, and this measures how often a
 //! band narrower on the near side would be right.
 use laserline_kernel::decide::Decision;
-use laserline_tests::pipeline::{product_decision, tilt_band, Product};
-use laserline_tests::sim::{random_scene, shoot};
+use laserline_tests::pipeline::{calibrated_runs, seed_args, tilt_band};
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let list = args.iter().any(|a| a == "--list");
-    let mut seeds: Vec<u64> = args.iter().filter_map(|a| a.parse().ok()).collect();
-    if seeds.is_empty() {
-        seeds.push(1);
-    }
     // (blocked scene driven into, free scene driven through, fit in bands)
     let mut seen: Vec<(bool, bool, f32)> = Vec::new();
-    for &seed in &seeds {
-        for i in 0..600u64 {
-            let scene = random_scene(seed, i, 640, 480);
-            let shot = shoot(&scene);
-            let Some(mut p) = Product::calibrated_for_scene(&scene) else {
-                continue;
-            };
-            let v = product_decision(&shot.frame, &mut p);
-            let t = &shot.truth;
-            let mid = scene.width as u16 / 2;
-            let (Some(prior), Some(floor)) = (p.prior_row(mid), v.floor) else {
-                continue;
-            };
-            let Some(band) = tilt_band(&scene, prior) else {
-                continue;
-            };
-            // Nearer is lower in the image when the camera is above the
-            // laser, higher when below.
-            let nearer = if scene.rig.camera_height > scene.rig.laser_height {
-                1.0
-            } else {
-                -1.0
-            };
-            let fit = nearer * (floor.row(mid as f32) - prior) / band.middle;
-            let forward = v.decision == Decision::Forward;
-            let free = t.expected == Decision::Forward;
-            if list && forward {
-                println!(
-                    "{seed} {i} {} fit {fit:.2} of {:.1} rows",
-                    t.label, band.middle
-                );
-            }
-            seen.push((forward && !free, forward && free, fit));
+    for run in calibrated_runs(seed_args(), 600) {
+        let (Some(p), Some(v)) = (&run.product, &run.verdict) else {
+            continue;
+        };
+        let (scene, t) = (&run.scene, &run.shot.truth);
+        let mid = scene.width as u16 / 2;
+        let (Some(prior), Some(floor)) = (p.prior_row(mid), v.floor) else {
+            continue;
+        };
+        let Some(band) = tilt_band(scene, prior) else {
+            continue;
+        };
+        // Nearer is lower in the image when the camera is above the
+        // laser, higher when below.
+        let nearer = if scene.rig.camera_height > scene.rig.laser_height {
+            1.0
+        } else {
+            -1.0
+        };
+        let fit = nearer * (floor.row(mid as f32) - prior) / band.middle;
+        let forward = v.decision == Decision::Forward;
+        let free = t.expected == Decision::Forward;
+        if list && forward {
+            println!(
+                "{} {} {} fit {fit:.2} of {:.1} rows",
+                run.seed, run.index, t.label, band.middle
+            );
         }
+        seen.push((forward && !free, forward && free, fit));
     }
     println!("| cut (of the band, near side) | false forwards fixed | free scenes stopped |");
     println!("| ---: | ---: | ---: |");

@@ -299,6 +299,58 @@ pub fn product_decision(frame: &Frame, state: &mut Product) -> Verdict {
     state.steering.decide(det.profile(), &summary, &cfg)
 }
 
+/// One scene of a simulated suite judged by the calibrated product (the
+/// debugging examples' loop, [`calibrated_runs`]).
+pub struct CalibratedRun {
+    /// The suite's seed.
+    pub seed: u64,
+    /// The scene's index in the suite.
+    pub index: u64,
+    /// The scene.
+    pub scene: Scene,
+    /// Its frame and truth.
+    pub shot: crate::sim::Shot,
+    /// The product calibrated on the scene's clear floor; `None` when that
+    /// calibration was refused (the suites count the scene as a stop).
+    pub product: Option<Product>,
+    /// The product's verdict on the frame; `None` without a calibration.
+    pub verdict: Option<Verdict>,
+}
+
+/// Scenes `0..n` of each suite in `seeds`, 640×480, in order: each
+/// rendered, calibrated on its clear floor and judged.
+pub fn calibrated_runs(seeds: Vec<u64>, n: u64) -> impl Iterator<Item = CalibratedRun> {
+    seeds.into_iter().flat_map(move |seed| {
+        (0..n).map(move |index| {
+            let scene = crate::sim::random_scene(seed, index, 640, 480);
+            let shot = crate::sim::shoot(&scene);
+            let mut product = Product::calibrated_for_scene(&scene);
+            let verdict = product.as_mut().map(|p| product_decision(&shot.frame, p));
+            CalibratedRun {
+                seed,
+                index,
+                scene,
+                shot,
+                product,
+                verdict,
+            }
+        })
+    })
+}
+
+/// The examples' seeds: the integer command-line arguments, or seed 1.
+pub fn seed_args() -> Vec<u64> {
+    let seeds: Vec<u64> = std::env::args()
+        .skip(1)
+        .filter_map(|a| a.parse().ok())
+        .collect();
+    if seeds.is_empty() {
+        std::vec![1]
+    } else {
+        seeds
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -88,18 +88,8 @@ pub(super) fn fit_floor(
             .map(|(x, &r)| ((r - (a + b * x as f32)).abs() <= tol) as u32)
             .sum::<u32>() as usize
     };
-    // With a prior, a correction moves the middle of the floor by at most
-    // the band's `middle` (pitch) and either end by at most its `ends`
-    // relative to the middle (roll).
-    let band_ok = |corr: &FloorLine| -> bool {
-        prior.is_none_or(|band| {
-            let w = width as f32 - 1.0;
-            let m = corr.row(w / 2.0);
-            libm::fabsf(m) <= band.middle
-                && libm::fabsf(corr.row(0.0) - m) <= band.ends
-                && libm::fabsf(corr.row(w) - m) <= band.ends
-        })
-    };
+    // With a prior, a correction stays within the band ([`within_band`]).
+    let band_ok = |corr: &FloorLine| prior.is_none_or(|band| within_band(corr, width, band));
     // With a prior: two pairs and one pitch line per sample position, and
     // the calibrated floor itself. Without one: six pairs per position
     // ([`NO_PRIOR_SPANS`], from either end).
@@ -389,12 +379,18 @@ pub(super) fn refine_correction(
     band: PriorBand,
 ) -> Option<FloorLine> {
     let line = refine_passes(start, width, tol, rel);
+    within_band(&line, width, band).then_some(line)
+}
+
+/// Whether a correction `corr` of the calibrated floor moves the middle of
+/// the floor by at most the band's `middle` (pitch) and either end by at
+/// most its `ends` relative to the middle (roll).
+fn within_band(corr: &FloorLine, width: u16, band: PriorBand) -> bool {
     let w = width as f32 - 1.0;
-    let m = line.row(w / 2.0);
-    (libm::fabsf(m) <= band.middle
-        && libm::fabsf(line.row(0.0) - m) <= band.ends
-        && libm::fabsf(line.row(w) - m) <= band.ends)
-        .then_some(line)
+    let m = corr.row(w / 2.0);
+    libm::fabsf(m) <= band.middle
+        && libm::fabsf(corr.row(0.0) - m) <= band.ends
+        && libm::fabsf(corr.row(w) - m) <= band.ends
 }
 
 /// Least squares of a straight line on the inliers of `line` (within `tol`
