@@ -310,6 +310,14 @@ pub struct SteeringParams {
     pub far_floor_step: f32,
 }
 
+impl SteeringParams {
+    /// [`min_gap`](Self::min_gap) in columns of a frame `width` wide: at
+    /// least 2.
+    fn min_gap_columns(&self, width: u16) -> u16 {
+        libm::ceilf(self.min_gap * width as f32).max(2.0) as u16
+    }
+}
+
 impl Default for SteeringParams {
     fn default() -> Self {
         SteeringParams {
@@ -765,23 +773,22 @@ impl<const W: usize> Steering<W> {
         };
         let band = prior.map(|(_, b)| b);
         let v = self.verdict_for(profile, summary, cfg, fit, tol);
-        match band {
-            Some(band) if v.decision == Decision::Forward && p.far_floor_step > 0.0 => {
-                // The fitted floor may be a face as wide as most of the
-                // view, with the floor beyond it (step 2).
-                match self.far_floor(&v, fit, band, tol, width) {
-                    Some(alt) => {
-                        let v2 = self.verdict_for(profile, summary, cfg, alt, tol);
-                        if v2.decision != Decision::Forward {
-                            return v2;
-                        }
-                        self.verdict_for(profile, summary, cfg, fit, tol)
-                    }
-                    None => v,
-                }
-            }
-            _ => v,
+        // The fitted floor may be a face as wide as most of the view, with
+        // the floor beyond it (step 2).
+        let Some(band) = band.filter(|_| v.decision == Decision::Forward && p.far_floor_step > 0.0)
+        else {
+            return v;
+        };
+        let Some(alt) = self.far_floor(&v, fit, band, tol, width) else {
+            return v;
+        };
+        let on_alt = self.verdict_for(profile, summary, cfg, alt, tol);
+        if on_alt.decision != Decision::Forward {
+            return on_alt;
         }
+        // Forward on either floor: the fitted one's classes and floor rows
+        // again, which the verdict and `floor_row` report.
+        self.verdict_for(profile, summary, cfg, fit, tol)
     }
 
     /// The farther floor beside a forward verdict `v` on the floor `fit`
@@ -804,7 +811,7 @@ impl<const W: usize> Steering<W> {
             let r = rows.get(x as usize)? - prior.get(x as usize)?;
             (!r.is_nan()).then_some(r)
         };
-        let min_gap = libm::ceilf(p.min_gap * w as f32).max(2.0) as u16;
+        let min_gap = p.min_gap_columns(width);
         // Nearer by `d` rows: up the image when `nearer_is_up`.
         let nearer = |d: f32| if p.nearer_is_up { -d } else { d };
         let mut best: Option<(u16, f32)> = None;
@@ -925,7 +932,7 @@ impl<const W: usize> Steering<W> {
             }
             self.class[x as usize] = c;
         }
-        let min_gap = libm::ceilf(p.min_gap * w as f32).max(2.0) as u16;
+        let min_gap = p.min_gap_columns(width);
         if p.min_step > 0.0 {
             floor_cols -= raised_steps(
                 &mut self.class[..w],
