@@ -4,6 +4,9 @@
 //! light, the false turns and false forwards with the brightness rule on and
 //! off, and each clear scene where the rule changes the decision: `cargo run
 //! --release -p laserline-tests --example light_change -- SEED FROM TO LUX`.
+//! Each frame is auto-exposed for its own light (`run --auto-exposure`);
+//! with `LOCK=1` its exposure and gain are the calibration's (`run`'s
+//! default).
 use laserline_kernel::decide::SteeringParams;
 use laserline_kernel::Decision;
 use laserline_tests::pipeline::{product_decision, scene_params, Product};
@@ -19,13 +22,21 @@ fn main() {
         std::process::exit(2);
     };
     let cal_lux = lux as f64;
+    // `LOCK=1`: exposure and gain locked at the calibration's (as `run`
+    // locks them by default); otherwise each frame is auto-exposed for its
+    // own light (`run --auto-exposure`).
+    let locked = std::env::var_os("LOCK").is_some();
     let (mut n_free, mut ft_on, mut ft_off, mut n_bl, mut ff_on, mut ff_off) = (0, 0, 0, 0, 0, 0);
     for i in from..to {
-        let scene = random_scene(seed, i, 640, 480);
+        let mut scene = random_scene(seed, i, 640, 480);
+        if locked {
+            scene.sensor.locked_at = Some(cal_lux);
+        }
         let shot = shoot(&scene);
         let t = &shot.truth;
         let mut cs = scene.clone();
         cs.lux = cal_lux;
+        cs.sensor.locked_at = None;
         let params = |face_brightness: f32| SteeringParams {
             face_brightness,
             ..scene_params(&scene)

@@ -234,6 +234,12 @@ pub struct Sensor {
     pub gamma: f64,
     /// Vignetting: fractional fall-off at the corners.
     pub vignette: f64,
+    /// Exposure and gain locked where auto exposure set them in this
+    /// ambient light (lux), as `laserline run` locks them (its default;
+    /// `--auto-exposure` leaves them free): the frame is then exposed as the
+    /// calibration was, whatever its own light. `None`: auto exposure at
+    /// the scene's own light.
+    pub locked_at: Option<f64>,
 }
 
 impl Default for Sensor {
@@ -250,6 +256,7 @@ impl Default for Sensor {
             spill: [0.30, 0.40],
             gamma: 2.2,
             vignette: 0.25,
+            locked_at: None,
         }
     }
 }
@@ -351,7 +358,13 @@ fn shade(h: &Hit) -> f64 {
 pub fn exposure_gain(scene: &Scene) -> f64 {
     let floor = scene.world.floor_material.albedo;
     let mean = (floor[0] + floor[1] + floor[2]) / 3.0;
-    scene.sensor.target / (scene.lux.max(scene.sensor.min_lux) * mean.max(0.05))
+    scene.sensor.target / (exposure_lux(scene).max(scene.sensor.min_lux) * mean.max(0.05))
+}
+
+/// The ambient light the exposure and gain were set for: the scene's own,
+/// or the one they were locked at ([`Sensor::locked_at`]).
+fn exposure_lux(scene: &Scene) -> f64 {
+    scene.sensor.locked_at.unwrap_or(scene.lux)
 }
 
 fn blur_gaussian(img: &mut [[f32; 3]], w: usize, h: usize, sigma: f64) {
@@ -524,7 +537,7 @@ pub fn render(scene: &Scene) -> Frame {
     // Noise grows with analog gain: high in the dark, low in bright light.
     // Shot noise in linear light; the rest after gamma, as the camera's
     // processing leaves it.
-    let analog = (s.base_lux / scene.lux.max(1e-3)).clamp(1.0, 8.0);
+    let analog = (s.base_lux / exposure_lux(scene).max(1e-3)).clamp(1.0, 8.0);
     let electrons = s.full_well / analog;
     let out_sd = s.output_noise * (analog / 4.0).sqrt();
     let mut rng = Rng::new(scene.seed, 0x6e6f_6973);
