@@ -306,6 +306,8 @@ fn run<const R: usize, const L: usize, const B: usize>(inp: &Input) {
     let mut steering = Steering::<W>::new(SteeringParams {
         hysteresis: (frames > 1).then(Hysteresis::default),
         nearer_is_up: inp.stride_extra.is_multiple_of(2),
+        // Both readings of a clipped line (`run` and `run --auto-exposure`).
+        locked_exposure: inp.data.len().is_multiple_of(2),
         ..SteeringParams::default()
     });
     for k in 0..frames {

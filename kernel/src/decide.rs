@@ -287,14 +287,30 @@ pub struct SteeringParams {
     /// ([`Steering::set_prior_peaks`]); 0 turns it off. A floor tilted
     /// within the robot's limits changes its incidence and distance
     /// little: over 1344 clear simulated scenes (seeds 1–6) its line was at
-    /// most 1.6 times the calibration's. Columns whose line is clipped
-    /// (redness from 96, the knee's score at red 240; other channels from
-    /// 240) are not compared: in a room darker than the calibration's the
-    /// floor's own line is several times brighter and clips, and without
-    /// that guard a calibration at 400 lux turned 36 of 115 clear
-    /// simulated scenes at their own light into stops (7 with it; 1
-    /// without the rule). Default 2.
+    /// most 1.6 times the calibration's. A column whose calibration line
+    /// clipped (redness from 96, the knee's score at red 240; other
+    /// channels from 240) is not compared: that peak says how much the
+    /// sensor lost, not how bright the floor's line is. Whether a clipped
+    /// line in the frame is compared depends on
+    /// [`locked_exposure`](Self::locked_exposure). Default 2.
     pub face_brightness: f32,
+    /// Whether the camera's exposure and gain are locked at the
+    /// calibration's, as `laserline run` locks them unless
+    /// `--auto-exposure`. A line that clips is brighter than its peak says,
+    /// so with the exposure locked a clipped peak is a lower bound of its
+    /// brightness and [`face_brightness`](Self::face_brightness) compares
+    /// it: a wall across the view clips (2.5 to 4.5 times the
+    /// calibration's peak where the calibration's did not clip). With
+    /// auto exposure a room darker than the calibration's brightens the
+    /// floor's own line until it clips, so a clipped line in the frame is
+    /// not compared (`false`): calibrated at 400 lux and auto-exposed for
+    /// each scene's own light, comparing clipped lines turned 47 of 156
+    /// clear simulated scenes into turns, against 6 without. Default
+    /// `true`: over seeds 7–22 (9600 simulated scenes, never tuned on),
+    /// false forwards 89 → 65 and the same false turns; with the exposure
+    /// locked at a calibration at 400, 100 or 20 lux (seed 1, 400 scenes,
+    /// `light_change` with `LOCK=1`), the same false turns as without.
+    pub locked_exposure: bool,
     /// With a calibrated floor, a forward verdict whose floor may be a face
     /// as wide as most of the view is checked against the floor beyond it:
     /// a stretch of at least `min_gap` columns, nine in ten of them with
@@ -332,6 +348,7 @@ impl Default for SteeringParams {
             faint_floor: true,
             min_step: 0.4,
             face_brightness: 2.0,
+            locked_exposure: true,
             far_floor_step: 1.0,
         }
     }
@@ -957,6 +974,7 @@ impl<const W: usize> Steering<W> {
                         min_len: min_gap,
                         nearer_is_up: p.nearer_is_up,
                         clip: clip_score(cfg.channel),
+                        locked: p.locked_exposure,
                     },
                 );
             }
@@ -2192,16 +2210,18 @@ mod tests {
     fn a_bright_face_taken_for_a_tilted_floor_is_an_obstacle() {
         // Calibrated on a floor whose line (row 30) peaks at 110, with a
         // band of 8 rows: a pitch may move the line that far.
-        let calibrate = |face_brightness: f32| {
-            let params = SteeringParams {
-                face_brightness,
-                ..SteeringParams::default()
-            };
+        let calibrate_with = |params: SteeringParams| {
             let floor = peaked(|_| Some((30, 110)));
             let (st, r) = calibrated_by(&floor, params, PriorBand::uniform(8.0));
             r.unwrap();
             assert_eq!(st.prior_peak(100), Some(110));
             st
+        };
+        let calibrate = |face_brightness: f32| {
+            calibrate_with(SteeringParams {
+                face_brightness,
+                ..SteeringParams::default()
+            })
         };
         let on = || calibrate(SteeringParams::default().face_brightness);
         // A wall across the view, 6 rows nearer: within the band, so the
@@ -2228,11 +2248,24 @@ mod tests {
         let v = raw_verdict(&part, &mut on());
         assert_eq!(spans(&v), [(0, 120, GapKind::Obstacle)], "{v:?}");
         assert_eq!(v.decision, Decision::Right, "{v:?}");
-        // A clipped line (from 240 up in luma) says how much the sensor
-        // lost, not how bright the line is: as after a calibration in
-        // brighter light than the frame's, no comparison.
-        let v = raw_verdict(&peaked(|_| Some((24, 250))), &mut on());
+        // A clipped line (from 240 up in luma) is brighter than its peak
+        // says. With the exposure locked (the default) its peak is a lower
+        // bound: at 250 against 110, a face. With auto exposure it may be
+        // the floor's own line in a darker room than the calibration's: no
+        // comparison.
+        let clipped = peaked(|_| Some((24, 250)));
+        let v = raw_verdict(&clipped, &mut on());
+        assert_eq!(spans(&v), [(0, W as u16, GapKind::Obstacle)], "{v:?}");
+        let mut free = calibrate_with(SteeringParams {
+            locked_exposure: false,
+            ..SteeringParams::default()
+        });
+        let v = raw_verdict(&clipped, &mut free);
+        assert_eq!(v.decision, Decision::Forward, "auto exposure: {v:?}");
+        // Short of twice the calibration's, clipped or not: no face.
+        let v = raw_verdict(&peaked(|_| Some((24, 210))), &mut on());
         assert_eq!(v.decision, Decision::Forward, "{v:?}");
+
         // Without the calibration's peaks (a prior set by rows alone) the
         // rule has nothing to compare with.
         let mut st = Steering::new(SteeringParams::default());
@@ -2246,6 +2279,74 @@ mod tests {
         );
         st.set_prior_peaks(W as u16, |_| Some(110)).unwrap();
         assert_eq!(raw_verdict(&wall, &mut st).decision, Decision::Stop);
+    }
+
+    /// An RGB24 frame of dark grey (20) with a red line: `line(x)` gives
+    /// the row and colour of column x; the rows either side are three
+    /// quarters of the way from the grey to it.
+    fn red_line(line: impl Fn(usize) -> Option<(usize, [u8; 3])>) -> std::vec::Vec<u8> {
+        let mut f = std::vec![20u8; W * H * 3];
+        for x in 0..W {
+            if let Some((r, c)) = line(x) {
+                let flank = c.map(|v| 20 + ((v as u32 - 20) * 3 / 4) as u8);
+                for (y, px) in [(r - 1, flank), (r, c), (r + 1, flank)] {
+                    f[(y * W + x) * 3..(y * W + x) * 3 + 3].copy_from_slice(&px);
+                }
+            }
+        }
+        f
+    }
+
+    #[test]
+    fn a_clipped_red_line_is_compared_only_with_an_unclipped_calibration() {
+        let mut c = Config::new(W as u16, H as u16, PixelFormat::Rgb24);
+        c.stripe = Span::new(0, H as u16);
+        c.corridor = Span::new(60, 140);
+        c.channel = crate::Channel::Redness;
+        c.threshold = Threshold::Fixed(40);
+        c.smooth = 1;
+        c.ridge = 0;
+        let scores = |f: &[u8]| {
+            let mut d: Detector<W, 100, 200, 64> = Detector::new(c).unwrap();
+            let s = d.process_frame(f, W * 3, false).unwrap();
+            (d, s)
+        };
+        let calibrated = |colour: [u8; 3], params: SteeringParams| {
+            let (d, s) = scores(&red_line(|_| Some((30, colour))));
+            let mut st = Steering::new(params);
+            st.calibrate(d.profile(), &s, &c, PriorBand::uniform(8.0))
+                .unwrap();
+            st
+        };
+        let judge = |f: &[u8], st: &mut Steering<W>| {
+            let (d, s) = scores(f);
+            st.decide(d.profile(), &s, &c)
+        };
+        let free = SteeringParams {
+            locked_exposure: false,
+            ..SteeringParams::default()
+        };
+        // A wall across the view, 6 rows nearer (within the band), its line
+        // clipped: redness 200 (the knee's score at red 255 is 126), where
+        // the calibration's line scored 80 without clipping.
+        let wall = red_line(|_| Some((24, [255, 55, 55])));
+        let mut st = calibrated([180, 100, 100], SteeringParams::default());
+        assert_eq!(st.prior_peak(100), Some(80));
+        let v = judge(&wall, &mut st);
+        assert_eq!(
+            spans(&v),
+            [(0, W as u16, GapKind::Obstacle)],
+            "locked: {v:?}"
+        );
+        let v = judge(&wall, &mut calibrated([180, 100, 100], free));
+        assert_eq!(v.decision, Decision::Forward, "auto exposure: {v:?}");
+        // A calibration whose line clipped (redness 100, from 96 up) says
+        // nothing of how bright the floor's line is: a line at 210 is not
+        // compared with it, locked or not.
+        let mut st = calibrated([200, 100, 100], SteeringParams::default());
+        assert_eq!(st.prior_peak(100), Some(100));
+        let v = judge(&red_line(|_| Some((24, [255, 45, 45]))), &mut st);
+        assert_eq!(v.decision, Decision::Forward, "{v:?}");
     }
 
     #[test]

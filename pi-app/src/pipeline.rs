@@ -14,7 +14,7 @@ use crate::ranges::Ranger;
 use crate::report::{BlobJson, FrameLine, GapJson};
 use anyhow::{anyhow, bail, Context, Result};
 use laserline_kernel::band::BandFinder;
-use laserline_kernel::decide::{self, Decision, Steering, Verdict};
+use laserline_kernel::decide::{self, Decision, Steering, SteeringParams, Verdict};
 use laserline_kernel::range::Ranging;
 use laserline_kernel::{Detector, PixelFormat, Span};
 use std::time::Instant;
@@ -135,6 +135,17 @@ impl Pipeline {
             floor,
             widened: None,
         })
+    }
+
+    /// Frames whose exposure and gain follow the light (`run
+    /// --auto-exposure`): a clipped line is then not compared with the
+    /// calibration's brightness ([`SteeringParams::locked_exposure`]).
+    pub fn auto_exposure(&mut self) {
+        let params = SteeringParams {
+            locked_exposure: false,
+            ..*self.steering.params()
+        };
+        *self.steering = AppSteering::new(params);
     }
 
     /// The options in force.
@@ -512,6 +523,19 @@ mod tests {
         let mut v = vec!["--channel", "luma", "--threshold", "100"];
         v.extend_from_slice(extra);
         options::test_args(&v)
+    }
+
+    /// `run --auto-exposure` frees the exposure for the brightness rule
+    /// and keeps every other steering option.
+    #[test]
+    fn auto_exposure_keeps_the_other_steering_options() {
+        let mut p = Pipeline::new(args(&["--hysteresis", "3", "--nearer", "down"])).unwrap();
+        assert!(p.steering.params().locked_exposure);
+        p.auto_exposure();
+        let q = p.steering.params();
+        assert!(!q.locked_exposure);
+        assert_eq!(q.hysteresis.map(|h| h.to_forward), Some(3));
+        assert!(!q.nearer_is_up);
     }
 
     /// A stream whose rows are padded (a driver's stride) subtracts the

@@ -642,6 +642,9 @@ pub fn run(a: RunArgs) -> Result<ExitCode> {
     }
     // Loads --laser-off and --range before the camera is opened.
     let mut pipe = Pipeline::new(a.detect.clone())?;
+    if a.auto_exposure {
+        pipe.auto_exposure();
+    }
     let stop: StopFlag = Arc::new(AtomicUsize::new(0));
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         signal_hook::flag::register_usize(sig, Arc::clone(&stop), sig as usize).map_err(|e| {

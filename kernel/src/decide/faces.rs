@@ -124,16 +124,23 @@ pub(super) struct Faces<'a, const W: usize> {
     pub(super) nearer_is_up: bool,
     /// Scores from this up are a clipped line ([`clip_score`]).
     pub(super) clip: u8,
+    /// Whether the exposure is locked at the calibration's, so that a
+    /// clipped line in the frame is a lower bound of its brightness
+    /// ([`SteeringParams::locked_exposure`](super::SteeringParams::locked_exposure)).
+    pub(super) locked: bool,
 }
 
 /// Red at which a sensor is taken as clipped: within 6 % of full scale.
 const CLIP_RED: u8 = 240;
 
 /// The score from which a line in `channel` counts as clipped: its peak
-/// then says how much the sensor lost, not how bright the line is, and
-/// [`SteeringParams::face_brightness`](super::SteeringParams::face_brightness) does not compare it. For redness
-/// that is the knee's score at red 240 ([`crate::pixel`]), 96; for the
-/// other channels 240.
+/// then says how much the sensor lost, not how bright the line is.
+/// [`SteeringParams::face_brightness`](super::SteeringParams::face_brightness)
+/// compares no clipped calibration line, and a clipped line in the frame
+/// only as a lower bound, with the exposure locked
+/// ([`SteeringParams::locked_exposure`](super::SteeringParams::locked_exposure)).
+/// For redness that is the knee's score at red 240 ([`crate::pixel`]),
+/// 96; for the other channels 240.
 pub fn clip_score(channel: Channel) -> u8 {
     match channel {
         Channel::Redness => CLIP_RED
@@ -166,7 +173,10 @@ pub(super) fn bright_faces<const W: usize>(class: &mut [Class], f: Faces<'_, W>)
             .at(x16)
             .filter(on)
             .or_else(|| f.profile.second(x16).filter(on))?;
-        if seg.peak >= f.clip {
+        // A clipped calibration says nothing of the floor's brightness; a
+        // clipped line in the frame is at least as bright as its peak when
+        // the exposure is the calibration's.
+        if cal >= f.clip || (!f.locked && seg.peak >= f.clip) {
             return None;
         }
         Some((seg.peak as f32 / cal as f32, seg.row - f.prior[x]))
