@@ -2265,7 +2265,6 @@ mod tests {
         // Short of twice the calibration's, clipped or not: no face.
         let v = raw_verdict(&peaked(|_| Some((24, 210))), &mut on());
         assert_eq!(v.decision, Decision::Forward, "{v:?}");
-
         // Without the calibration's peaks (a prior set by rows alone) the
         // rule has nothing to compare with.
         let mut st = Steering::new(SteeringParams::default());

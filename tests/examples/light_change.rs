@@ -6,7 +6,9 @@
 //! --release -p laserline-tests --example light_change -- SEED FROM TO LUX`.
 //! Each frame is auto-exposed for its own light (`run --auto-exposure`);
 //! with `LOCK=1` its exposure and gain are the calibration's (`run`'s
-//! default).
+//! default). A calibration refused at `LUX` (a room too bright for the
+//! laser) is taken at 10 lux, as the suites take it; the lock stays at
+//! `LUX`.
 use laserline_kernel::decide::SteeringParams;
 use laserline_kernel::Decision;
 use laserline_tests::pipeline::{product_decision, scene_params, Product};

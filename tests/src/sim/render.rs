@@ -354,7 +354,8 @@ fn shade(h: &Hit) -> f64 {
 }
 
 /// Auto exposure gain for a scene: the floor at `target` in lit scenes,
-/// capped in the dark.
+/// capped in the dark; for the light it was locked at, if it was
+/// ([`Sensor::locked_at`]).
 pub fn exposure_gain(scene: &Scene) -> f64 {
     let floor = scene.world.floor_material.albedo;
     let mean = (floor[0] + floor[1] + floor[2]) / 3.0;
