@@ -54,6 +54,11 @@ pub struct DetectArgs {
     /// laser is mounted above the camera, `down` when below.
     #[arg(long, default_value = "up", value_parser = ["up", "down"])]
     pub nearer: String,
+    /// Frames whose exposure and gain follow the light: set by `run
+    /// --auto-exposure`, not a flag of its own (other frames are taken as
+    /// exposed as the calibration was; `SteeringParams::locked_exposure`).
+    #[arg(skip)]
+    pub auto_exposure: bool,
     /// The calibrated floor: the JSON `laserline calibrate stripe` prints
     /// for clear-floor frames of this camera. With it the floor of each
     /// frame is that line moved by a small straight correction, which tells
@@ -367,6 +372,7 @@ impl DetectArgs {
                 swap_turn: self.hysteresis,
             }),
             nearer_is_up: self.nearer == "up",
+            locked_exposure: !self.auto_exposure,
             ..SteeringParams::default()
         }
     }

@@ -14,7 +14,7 @@ use crate::ranges::Ranger;
 use crate::report::{BlobJson, FrameLine, GapJson};
 use anyhow::{anyhow, bail, Context, Result};
 use laserline_kernel::band::BandFinder;
-use laserline_kernel::decide::{self, Decision, Steering, SteeringParams, Verdict};
+use laserline_kernel::decide::{self, Decision, Steering, Verdict};
 use laserline_kernel::range::Ranging;
 use laserline_kernel::{Detector, PixelFormat, Span};
 use std::time::Instant;
@@ -135,17 +135,6 @@ impl Pipeline {
             floor,
             widened: None,
         })
-    }
-
-    /// Frames whose exposure and gain follow the light (`run
-    /// --auto-exposure`): a clipped line is then not compared with the
-    /// calibration's brightness ([`SteeringParams::locked_exposure`]).
-    pub fn auto_exposure(&mut self) {
-        let params = SteeringParams {
-            locked_exposure: false,
-            ..*self.steering.params()
-        };
-        *self.steering = AppSteering::new(params);
     }
 
     /// The options in force.
@@ -529,9 +518,16 @@ mod tests {
     /// and keeps every other steering option.
     #[test]
     fn auto_exposure_keeps_the_other_steering_options() {
-        let mut p = Pipeline::new(args(&["--hysteresis", "3", "--nearer", "down"])).unwrap();
-        assert!(p.steering.params().locked_exposure);
-        p.auto_exposure();
+        let mut a = args(&["--hysteresis", "3", "--nearer", "down"]);
+        assert!(
+            Pipeline::new(a.clone())
+                .unwrap()
+                .steering
+                .params()
+                .locked_exposure
+        );
+        a.auto_exposure = true;
+        let p = Pipeline::new(a).unwrap();
         let q = p.steering.params();
         assert!(!q.locked_exposure);
         assert_eq!(q.hysteresis.map(|h| h.to_forward), Some(3));

@@ -641,10 +641,10 @@ pub fn run(a: RunArgs) -> Result<ExitCode> {
         annotate::ensure_dir(dir)?;
     }
     // Loads --laser-off and --range before the camera is opened.
-    let mut pipe = Pipeline::new(a.detect.clone())?;
-    if a.auto_exposure {
-        pipe.auto_exposure();
-    }
+    let mut pipe = Pipeline::new(DetectArgs {
+        auto_exposure: a.auto_exposure,
+        ..a.detect.clone()
+    })?;
     let stop: StopFlag = Arc::new(AtomicUsize::new(0));
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         signal_hook::flag::register_usize(sig, Arc::clone(&stop), sig as usize).map_err(|e| {
