@@ -68,6 +68,9 @@ pub fn decode(bytes: &[u8]) -> Result<Frame> {
     if format == image::ImageFormat::Jpeg {
         return decode_jpeg_strict(bytes);
     }
+    if format == image::ImageFormat::Png {
+        check_png_palettes(bytes)?;
+    }
     let img = image::load_from_memory_with_format(bytes, format).context("cannot decode image")?;
     let (width, height) = (img.width(), img.height());
     if width == 0 || height == 0 {
@@ -83,6 +86,27 @@ pub fn decode(bytes: &[u8]) -> Result<Frame> {
         format,
         data,
     })
+}
+
+/// Refuses a PNG whose palette (`PLTE`) is not whole 3-byte entries, at
+/// most 256 of them, as the PNG specification requires: the `png` crate
+/// (0.18) does not check it and panics expanding such a palette (found by
+/// the `app_parsers` fuzz target). Walks the chunks up to `IEND` or the end
+/// of the bytes; anything else wrong is left to the decoder.
+fn check_png_palettes(bytes: &[u8]) -> Result<()> {
+    let mut at = 8; // the signature
+    while let Some(head) = bytes.get(at..at + 8) {
+        let len = u32::from_be_bytes([head[0], head[1], head[2], head[3]]) as usize;
+        match &head[4..8] {
+            b"IEND" => break,
+            b"PLTE" if len == 0 || !len.is_multiple_of(3) || len > 3 * 256 => anyhow::bail!(
+                "cannot decode image: PNG: a palette of {len} bytes (whole 3-byte entries, 1 to 256 of them)"
+            ),
+            _ => {}
+        }
+        at = at.saturating_add(12).saturating_add(len);
+    }
+    Ok(())
 }
 
 /// Largest decoded frame accepted, as the `image` crate's default limit.
@@ -167,6 +191,44 @@ mod tests {
             };
             assert_eq!(f.data, want);
         }
+    }
+
+    /// A palette PNG, 4x2, 8-bit indices, with `palette` as its `PLTE`
+    /// bytes whatever their length (the encoder writes them as given).
+    fn palette_png(palette: &[u8]) -> Vec<u8> {
+        let mut out = Vec::new();
+        let mut e = png::Encoder::new(&mut out, 4, 2);
+        e.set_color(png::ColorType::Indexed);
+        e.set_depth(png::BitDepth::Eight);
+        e.set_palette(palette.to_vec());
+        let mut w = e.write_header().unwrap();
+        w.write_image_data(&[0, 1, 1, 0, 1, 0, 0, 1]).unwrap();
+        drop(w);
+        out
+    }
+
+    /// A palette that is not whole 3-byte entries is an error, not a panic
+    /// in the PNG decoder (found by the fuzz target, which builds `png`
+    /// without its CRC checks; here with valid CRCs, as a file could have
+    /// them); a valid palette still decodes.
+    #[test]
+    fn a_png_palette_of_partial_entries_is_an_error() {
+        let bad = palette_png(&[7u8; 65]);
+        let Err(err) = decode(&bad) else {
+            panic!("a palette of 65 bytes decoded");
+        };
+        assert!(
+            format!("{err:#}").contains("a palette of 65 bytes"),
+            "{err:#}"
+        );
+        // More than 256 entries: as much an error.
+        let Err(err) = decode(&palette_png(&[7u8; 3 * 257])) else {
+            panic!("a palette of 257 entries decoded");
+        };
+        assert!(format!("{err:#}").contains("771 bytes"), "{err:#}");
+        let f = decode(&palette_png(&[250, 60, 70, 150, 130, 105])).unwrap();
+        assert_eq!((f.width, f.height, f.format), (4, 2, PixelFormat::Rgb24));
+        assert_eq!(&f.data[..6], &[250, 60, 70, 150, 130, 105]);
     }
 
     #[test]
